@@ -5,9 +5,9 @@ process floods ``valve_command`` at ≈ 10 kHz with a mix of valid commands (sta
 current step, random volts within the input range) and invalid ones (NaN, wrong size, a stamp from
 the future); the commander is killed (SIGKILL) and restarted twice. Checked throughout: no
 non-finite value in ``joint_states`` / ``hydraulics/state``, no joint outside its limits, the plant's
-resident memory growth (RSS after 10 s → end) < 5 MB (with the default EventsExecutor this fails
-today: its event queue grows under a flood the plant cannot keep up with; ``HYDRO_EXECUTOR=single
-make soak`` runs the wait-set executor, which passes it), the plant publishing at rate in every phase
+resident memory growth (RSS after 10 s → end) < 5 MB (the realtime plant takes its commands itself,
+once per step, from a reader no executor serves — hydro_common.node.PolledSubscription — so a flood
+cannot queue up in it), the plant publishing at rate in every phase
 and the commander's commands back at rate after each restart. Prints the figures; exit 1 if a check
 fails.
 
@@ -34,6 +34,12 @@ def rss_mb(pid: int) -> float:
         if line.startswith("VmRSS:"):
             return int(line.split()[1]) / 1024.0
     return float("nan")
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process so far (/proc/<pid>/stat fields 14–15)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def start(name, args, env, logdir):
@@ -163,10 +169,14 @@ def main() -> int:
     node.create_subscription(JointState, "joint_states", on_js, qos)
     node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 100)
 
+    rss_trace = []               # (s since start, plant RSS MB) every 5 s
+
     def spin_for(seconds):
         end = time.monotonic() + seconds
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
+            if plant.poll() is None and (not rss_trace or time.monotonic() - t_start - rss_trace[-1][0] >= 5.0):
+                rss_trace.append((time.monotonic() - t_start, rss_mb(plant.pid)))
 
     failures = []
     with tempfile.TemporaryDirectory(prefix="soak_") as logdir:
@@ -182,6 +192,7 @@ def main() -> int:
         try:
             spin_for(10.0)
             rss0 = rss_mb(plant.pid)
+            cpu0 = {"plant": cpu_seconds(plant.pid), "flooder": cpu_seconds(flooder.pid), "t": time.monotonic()}
             phase_start = t_start
             third = args.seconds / 3
             spin_for(max(0.0, third - 10.0))
@@ -194,6 +205,8 @@ def main() -> int:
                 spin_for(third)
             phases.append((phase_start, time.monotonic()))
             rss1 = rss_mb(plant.pid)
+            span = time.monotonic() - cpu0["t"]
+            cpu = {k: (cpu_seconds(proc.pid) - cpu0[k]) / span for k, proc in (("plant", plant), ("flooder", flooder))}
         finally:
             stop(flooder)
             stop(commander)
@@ -233,9 +246,12 @@ def main() -> int:
           f"{last.get('valve_command rejected, valves to neutral', '?')} (its /diagnostics)")
     print(f"plant: overruns {last.get('overruns', '?')}, skipped steps {last.get('skipped steps', '?')}, "
           f"sim-vs-wall drift {last.get('sim-vs-wall drift ms', '?')} ms at the end")
+    print(f"CPU (share of one core, from 10 s to the end): plant {100 * cpu['plant']:.0f} %, flooder "
+          f"{100 * cpu['flooder']:.0f} %")
     print(f"joint_states received {stats['states']}; non-finite values {stats['non_finite']}; joints outside "
           f"limits {stats['outside']} (worst {stats['worst_outside']:.2e} rad)")
-    print(f"plant RSS after 10 s {rss0:.1f} MB → end {rss1:.1f} MB (growth {rss1 - rss0:+.2f} MB)\n")
+    print(f"plant RSS after 10 s {rss0:.1f} MB → end {rss1:.1f} MB (growth {rss1 - rss0:+.2f} MB); every 5 s: "
+          + ", ".join(f"{m:.1f}" for _, m in rss_trace) + "\n")
     print("| phase | joint_states received Hz | commander's commands Hz | plant rejections Hz |")
     print("|---|---:|---:|---:|")
     for i, js_rate, cmd_rate, rej_rate in rows:

@@ -39,6 +39,9 @@ def test_mass_matrix_and_gravity_agree_between_formulations(name):
         assert np.allclose(m, m.T, rtol=0, atol=0)
         assert np.all(np.linalg.eigvalsh(m) > 0)
         assert np.allclose(m, robot.lagrange.mass_matrix(q), rtol=0, atol=1e-13 * np.abs(m).max())  # obs. 1.4e-15
+        minv = robot.inverse_mass_matrix(q)                  # pinocchio.computeMinverse, symmetrised
+        assert np.array_equal(minv, minv.T)
+        assert np.allclose(minv @ robot.lagrange.mass_matrix(q), np.eye(robot.nq), rtol=0, atol=1e-9)
         g = robot.gravity(q)
         assert np.allclose(g, robot.lagrange.gravity_torque(q), rtol=0, atol=1e-13 * np.abs(g).max())  # obs. 6.7e-16
         # gravity alone is the inverse dynamics at rest

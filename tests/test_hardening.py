@@ -39,9 +39,9 @@ def diagnostics(node, executor, name, seconds=5.0):
 def test_a_flood_of_bad_commands_cannot_drown_the_log(launch, ros):
     """13.5: NaN commands as fast as this process can send them (≈ 30 kHz here) for 3 s against a
     realtime plant: the valves stay neutral, the log gets about one line per second (not one per
-    message), and /diagnostics counts the rejections — every one the plant took (observed 67 000 of
-    94 000 sent with the EventsExecutor, 600–3 500 of 65 000–85 000 with the wait-set executor,
-    whose keep-last reader sheds the rest)."""
+    message), and /diagnostics counts the rejections: the realtime plant decodes the newest command
+    before each step (about 3 000 rejected here) and counts the older ones as superseded; what
+    arrives beyond its reader's depth of 10 per step DDS sheds."""
     node, executor = ros
     states = {}
     node.create_subscription(Float64MultiArray, "hydraulics/state",
@@ -62,7 +62,9 @@ def test_a_flood_of_bad_commands_cannot_drown_the_log(launch, ros):
     assert 1 <= len(lines) <= 8, lines                      # ≈ one per second of flood
     assert "in the last" in lines[-1]                       # the line carries the count
     rejected = int(values.get("valve_command rejected, valves to neutral", 0))
+    superseded = int(values.get("valve_command superseded", 0))
     assert 100 <= rejected <= sent, (rejected, sent)
+    assert superseded > 0 and rejected + superseded <= sent, (rejected, superseded, sent)
     spool = HYDRAULICS.rows_by_name(states[max(states)])["spool"]
     assert np.all(np.abs(spool) < 1e-6)
     assert plant.proc.poll() is None
@@ -230,3 +232,42 @@ def test_every_joint_stays_inside_its_limits_at_full_opening(robot, seconds):
         end = hi if sign > 0 else lo
         assert np.allclose(plant.y[:n][motors], end[motors], atol=1e-9), (sign, plant.y[:n][motors], end[motors])
         assert np.all(pushed[motors] > 0)                     # the stops held them, pushing back
+
+
+def _numbered(i):
+    msg = Float64MultiArray()
+    msg.data = [float(i)]
+    return msg
+
+
+def test_command_readers_hold_a_bounded_number_of_messages(ros):
+    """The plant's two command readers (hydro_common.node): the Inbox keeps at most ``maxlen``
+    serialized messages (the newest), the PolledSubscription no more than its KEEP_LAST depth, and
+    neither decodes more than asked: ``newest_only`` returns the newest and counts the rest."""
+    from hydro_common.node import Inbox, PolledSubscription
+    node, executor = ros
+    inbox = Inbox(node, Float64MultiArray, "numbers", QOS, maxlen=5)
+    polled = PolledSubscription(node, Float64MultiArray, "numbers",
+                                QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+    pub = node.create_publisher(Float64MultiArray, "numbers", QOS)
+    assert spin_until(executor, lambda: pub.get_subscription_count() == 2, 10)
+    for i in range(30):
+        pub.publish(_numbered(i))
+    assert spin_until(executor, lambda: len(inbox) == 5 and _last(inbox) == 29, 10)
+    messages, skipped = inbox.take()
+    assert [m.data[0] for m in messages] == [25.0, 26.0, 27.0, 28.0, 29.0] and skipped == 0
+    assert inbox.take() == ([], 0)
+    messages, skipped = polled.take(newest_only=True)       # the DDS history: the 10 newest
+    assert [m.data[0] for m in messages] == [29.0] and skipped == 9
+    assert polled.take() == ([], 0)
+    for i in range(3):
+        pub.publish(_numbered(100 + i))
+    assert spin_until(executor, lambda: len(inbox) == 3, 10)
+    messages, _ = polled.take()
+    assert [m.data[0] for m in messages] == [100.0, 101.0, 102.0]
+    polled.destroy()
+
+
+def _last(inbox):
+    from rclpy.serialization import deserialize_message
+    return deserialize_message(inbox._queue[-1], Float64MultiArray).data[0]

@@ -100,6 +100,17 @@ class Robot:
         m = pin.crba(self.model, self.data, np.asarray(q, dtype=float)).copy()
         return np.triu(m) + np.triu(m, 1).T
 
+    def inverse_mass_matrix(self, q) -> np.ndarray:
+        """M(q)⁻¹ directly (pinocchio.computeMinverse, an ABA-like O(n²) pass: no M, no inversion)."""
+        m = pin.computeMinverse(self.model, self.data, np.asarray(q, dtype=float)).copy()
+        lower = self._lower_mask
+        if lower is None or lower.shape != m.shape:   # only the upper triangle is filled
+            lower = self._lower_mask = np.tri(m.shape[0], k=-1, dtype=bool)
+        m[lower] = m.T[lower]
+        return m
+
+    _lower_mask = None
+
     def gravity(self, q) -> np.ndarray:
         """Generalised gravity g(q) (the torques that hold the robot still)."""
         return pin.computeGeneralizedGravity(self.model, self.data, np.asarray(q, dtype=float)).copy()

@@ -125,7 +125,10 @@ def limits_touched(q, qd, idx, lo, hi):
 
 def _solve(g, rhs):
     """The least-squares solution of g·x = rhs: a cylinder stop and a joint stop that coincide make
-    g singular or nearly so (np.linalg.solve then returns huge impulses — seen: a joint stuck)."""
+    g singular or nearly so (np.linalg.solve then returns huge impulses — seen: a joint stuck).
+    One contact (the usual case, e.g. an arm held against one stop) is a division."""
+    if g.shape[0] == 1:
+        return rhs / g[0, 0] if g[0, 0] > 0.0 else np.zeros(1)
     return np.linalg.lstsq(g, rhs, rcond=None)[0]
 
 
@@ -503,7 +506,7 @@ class SerialPlant(_HydraulicPlant):
     def _stop_jacobian(self, q):
         x, xd, ratio = np.empty(self.n_act), np.empty(self.n_act), np.empty(self.n_act)
         transmission(q, np.zeros(self.n_mech), self.T, x, xd, ratio)
-        return np.diag(ratio), np.linalg.inv(self.robot.mass_matrix(q))
+        return np.diag(ratio), self.robot.inverse_mass_matrix(q)
 
 
 class ActuatorBench(_HydraulicPlant):

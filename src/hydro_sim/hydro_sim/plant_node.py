@@ -34,7 +34,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from hydro_common.layout import HYDRAULICS, VALVE_COMMAND, LayoutError
-from hydro_common.node import (Health, array_message, as_float, as_floats, as_int, declare, one_of, spin_node,
+from hydro_common.node import (Health, Inbox, PolledSubscription, array_message, as_float, as_floats, as_int, declare, one_of, spin_node,
                                run_node)
 
 from .disturbances import DISTURBANCES, make_disturbance
@@ -85,16 +85,31 @@ class PlantNode(Node):
         reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         self.health = Health(self, values=lambda: {"overruns": self.overruns, "skipped steps": self.skipped,
                                                    "sim-vs-wall drift ms": f"{1e3 * self.drift:.3f}",
+                                                   "valve_command superseded": self.superseded,
                                                    "step": self.step_index})
         self.pub_js = self.health.publisher(JointState, "joint_states", reliable)
         self.pub_hs = self.health.publisher(Float64MultiArray, "hydraulics/state", reliable)
         self.pub_clock = self.create_publisher(Clock, "clock", reliable) if self.mode == "lockstep" else None
-        self.create_subscription(Float64MultiArray, "valve_command", self._on_command, reliable)
+        # commands are decoded by the step loops, not by callbacks, so a flood can cost this node CPU
+        # but never unbounded memory: realtime takes them once per step from a subscription no
+        # executor serves (its KEEP_LAST depth of 10 bounds memory and the work per step); lockstep,
+        # which must wake when the command for its step arrives, keeps them serialized (Inbox)
+        if self.mode == "realtime":
+            self.commands = PolledSubscription(self, Float64MultiArray, "valve_command",
+                                               QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        else:
+            self.commands = Inbox(self, Float64MultiArray, "valve_command", reliable, maxlen=256)
+        self.superseded = 0                # realtime: commands replaced by a newer one before a step
         self.get_logger().info(
             f"{robot}: {self.n} actuators, {rate:g} Hz, {self.mode}, {self.plant.substeps} RK4 sub-steps")
         self.overruns = 0                  # realtime: steps taken later than one period after their deadline
         self.skipped = 0                   # realtime: steps dropped beyond the catch-up bound (sim time lags)
         self.drift = 0.0                   # realtime: wall time − simulation time at the last step, s
+
+    def destroy_node(self):
+        if isinstance(self.commands, PolledSubscription):
+            self.commands.destroy()
+        return super().destroy_node()
 
     # -- parameters -------------------------------------------------------------------------------
     SETTABLE = {"watchdog": as_float(0.0), "lockstep_timeout": as_float(0.0)}
@@ -116,6 +131,16 @@ class PlantNode(Node):
         return SetParametersResult(successful=True)
 
     # -- input ------------------------------------------------------------------------------------
+    def read_commands(self, newest_only: bool = False) -> None:
+        """Apply the commands that arrived since the last call, in order. ``newest_only`` (realtime,
+        just before a step): only the newest counts — applying each in turn would leave the same
+        valves (a later command, valid or rejected, replaces an earlier one) — so the older ones
+        are not decoded; /diagnostics counts them as superseded."""
+        messages, skipped = self.commands.take(newest_only)
+        self.superseded += skipped
+        for msg in messages:
+            self._on_command(msg)
+
     def _on_command(self, msg: Float64MultiArray):
         try:
             (step, stamp), volts = VALVE_COMMAND.read(msg, self.n)
@@ -162,6 +187,7 @@ class PlantNode(Node):
         self.step_index += 1
 
     def _realtime_tick(self):
+        self.read_commands(newest_only=True)
         stale = (self.command_time is None or time.monotonic() - self.command_time > self.watchdog
                  or self.plant.t - self.command_stamp > self.watchdog + 1e-9)
         if stale and np.any(self.plant.cmd != 0.0):
@@ -183,10 +209,12 @@ class PlantNode(Node):
         while rclpy.ok(context=self.context):
             deadline = time.monotonic() + self.lockstep_timeout
             republish = time.monotonic() + 0.5
+            self.read_commands()
             while self.command_step != self.step_index and (not started or time.monotonic() < deadline):
                 executor.spin_once(timeout_sec=0.01)
                 if not rclpy.ok(context=self.context):
                     return
+                self.read_commands()
                 if time.monotonic() > republish:       # a late joiner, or a message lost in discovery
                     self.publish_state()
                     republish = time.monotonic() + 0.5
@@ -275,10 +303,8 @@ def run_realtime(node: PlantNode, executor) -> None:
 
 
 def _spin(node: PlantNode) -> int:
-    # the EventsExecutor in both modes (its callback rate: lockstep throughput, realtime lateness).
-    # Known: under a command flood it cannot keep up with, its event queue grows (make soak); the
-    # wait-set executor (HYDRO_EXECUTOR=single) bounds that but crashed once on SIGINT in CI and
-    # costs latency — see hydro_common.node.make_executor
+    # the EventsExecutor in both modes (its callback rate: lockstep throughput, realtime lateness);
+    # its unbounded event queue under a command flood is kept short by the Inbox (make soak)
     run = node.run_lockstep if node.mode == "lockstep" else (lambda executor: run_realtime(node, executor))
     try:
         return spin_node(node, loop=run)
