@@ -85,12 +85,15 @@ def scenario_nodes(spec: RunSpec, directory: Path, needs_feedforward: bool, time
 
 
 def run_dds(spec: RunSpec, plant=None, model=None, log_dir=None, timeout: float = 300.0,
-            step_timeout: float = 60.0) -> dict:
+            step_timeout: float = 60.0, hosts: dict[str, list[str]] | None = None) -> dict:
     """Execute ``spec`` over DDS; returns the arrays of :class:`hydro_control.runner.RunLog`. The
     signature of :func:`hydro_control.runner.run_in_process`: ``plant`` is not used (the plant is
     a process), ``model`` is a plant model of ``spec.robot`` (for the reference's actuator lengths;
     built if None). ``timeout``: wall seconds for the whole run; ``step_timeout``: the plant's lockstep
-    timeout (a fresh install compiles the nodes' kernels on their first messages)."""
+    timeout (a fresh install compiles the nodes' kernels on their first messages). ``hosts``: a
+    command prefix per node name that runs it elsewhere — ``{"plant": ["ip", "netns", "exec", "A"]}``
+    (tests/test_two_hosts.py: plant and controller side in two network namespaces), or an ``ssh``
+    command line; the prefix must keep the node's process id (exec) so that stopping it works."""
     import rclpy
     from rclpy.node import Node
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -153,8 +156,8 @@ def run_dds(spec: RunSpec, plant=None, model=None, log_dir=None, timeout: float 
         for i, desc in enumerate(scenario_nodes(spec, work, needs_ff, step_timeout)):
             params = work / f"{desc['name']}.params.yaml"
             params.write_text(yaml.safe_dump({"/**": {"ros__parameters": desc["parameters"]}}))
-            procs.append(Process(desc["name"], node_command(desc, None, params), env, work / f"{desc['name']}.log",
-                                 echo=False))
+            cmd = [*(hosts or {}).get(desc["name"], []), *node_command(desc, None, params)]
+            procs.append(Process(desc["name"], cmd, env, work / f"{desc['name']}.log", echo=False))
             if i == 0 and not spin_until(lambda: 0 in states and 0 in joints, 120.0):
                 raise TransportError(f"the plant did not publish its first state within 120 s:\n{logs()}")
         plant = procs[0].proc
