@@ -1,8 +1,8 @@
 """Issue 13.10 — two hosts: the plant on one "computer", the controller side on another, as two
 network namespaces joined by a veth pair that this test makes (root; addresses only inside those
-namespaces). Fast DDS would carry the data over shared memory between processes of one kernel and
-bypass the link, so every process here runs with FASTDDS_BUILTIN_TRANSPORTS=UDPv4, and the test
-shows that the traffic really crosses the link (its byte counters, a tbf rate limit that slows the
+namespaces). Fast DDS may carry data over shared memory between processes of one kernel and
+bypass the link (across these namespaces it chose UDP even by default), so every process here runs
+with FASTDDS_BUILTIN_TRANSPORTS=UDPv4, and the test shows that the traffic really crosses the link (its byte counters, a tbf rate limit that slows the
 lockstep loop down, and a link cut that stops the commands).
 
 * lockstep: the four-process closed loop (plant in one namespace; trajectory, feedforward,
