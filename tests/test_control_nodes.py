@@ -13,7 +13,7 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from hydro_common.layout import HYDRAULICS, REFERENCE, VALVE_COMMAND
-from hydro_common.node import array_message
+from hydro_common.node import array_message, output_qos
 from hydro_control.joint_trajectory import from_message, plant_limits
 from hydro_sim.plant import load_plant
 
@@ -89,6 +89,38 @@ def test_realtime_controller_without_reference_warns_and_commands_neutral(launch
     assert volts.shape[1] == 5 and np.all(volts == 0.0)
     steps = [c.stamp[0] for c in commands]
     assert steps == sorted(steps) and len(set(steps)) == len(steps)    # one command per plant state
+
+
+# -- realtime: the trajectory node follows the plant's clock ---------------------------------------
+def test_realtime_trajectory_started_late_follows_the_plant_clock(launch, ros):
+    """A realtime loop whose trajectory node starts 2 s after the plant: its references are stamped
+    with the plant's steps (k + 1 for state k) and start there, so the controller computes (not
+    neutral) — with the node's own wall clock they were 2 s stale and the valves stayed neutral."""
+    node, executor = ros
+    states, refs, commands = {}, [], []
+    node.create_subscription(Float64MultiArray, "hydraulics/state",
+                             lambda m: states.__setitem__(HYDRAULICS.read(m)[0][0], 1), QOS)
+    node.create_subscription(Float64MultiArray, "reference",
+                             lambda m: refs.append((REFERENCE.read(m)[0][0], max(states, default=-1),
+                                                    REFERENCE.read(m)[1])), output_qos())   # from the first
+    node.create_subscription(Float64MultiArray, "valve_command", lambda m: commands.append(VALVE_COMMAND.read(m)), QOS)
+    common = ("-p", "robot:=pbvs_arm5", "-p", "mode:=realtime", "-p", "rate:=200.0")
+    plant = launch("hydro_sim", "plant_node", *common)
+    ctrl = launch("hydro_control", "controller_node", *common, "-p", "controller:=pid_position")
+    logs = lambda: plant.log()[-2000:] + ctrl.log()[-2000:]      # noqa: E731
+    assert spin_until(executor, lambda: len(commands) >= 400, 60), logs()          # 2 s at 200 Hz
+    traj = launch("hydro_control", "trajectory_node", *common, "-p", "trajectory:=sine", "-p", "amplitude:=[0.05]")
+    assert spin_until(executor, lambda: len(refs) >= 300, 60), logs() + traj.log()
+    first = refs[0][0]
+    assert first > 300                                   # it started where the plant was, not at step 0
+    steps = np.array([s for s, _, _ in refs])
+    assert np.all(np.diff(steps) > 0) and np.mean(np.diff(steps) == 1) > 0.95     # one per plant step
+    q0 = refs[0][2][0]
+    assert np.allclose(q0, load_plant("pbvs_arm5").outputs().q, atol=2e-3)   # the sine from its start: no jump
+    assert f"following the plant from step {first - 1}" in traj.log()
+    late = [c for c in commands if c.stamp[0] > first + 100]
+    assert len(late) > 100
+    assert np.mean([np.any(c.values != 0.0) for c in late]) > 0.9, logs()    # the controller computes
 
 
 # -- trajectory_node: JointTrajectory --------------------------------------------------------------
@@ -196,7 +228,7 @@ def test_trajectory_node_fills_the_steps_whose_states_it_missed(ros):
     (states 1–6 went out before the plant's writer saw its reader); it must still publish the
     references of steps 1 … 8 in order — a missing one stalled a decimated controller — and a
     repeated state re-sends only k + 1."""
-    from hydro_common.node import array_message
+    from hydro_common.node import array_message, output_qos
     from hydro_control.trajectory_node import TrajectoryNode
     from rclpy.parameter import Parameter
     node, _ = ros

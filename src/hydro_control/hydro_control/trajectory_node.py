@@ -8,8 +8,12 @@ plant's), ``rate`` (Hz, the plant's), ``mode`` (lockstep | realtime).
 Lockstep (docs/topics.md): the reference of step 0 is sent at start (again every 0.5 s until the
 plant's first state arrives, and with every state 0 the waiting plant re-publishes, so nodes may
 start in any order); each ``hydraulics/state`` stamped k is answered with the reference of step
-k + 1, ahead of the plant. Realtime: a timer at ``rate`` publishes the reference of the wall
-clock since start, stamped with its step.
+k + 1, ahead of the plant. Realtime: the plant's clock too — each state k is answered with the
+reference of step k + 1 (no gap filling: a late joiner starts at the plant's step), and the source
+starts at the first state this node receives (its time 0 is that state's time, so a trajectory node
+started while the plant runs begins its trajectory then, without a jump). A node's own wall clock
+would disagree with the plant's step count by however long apart they started, and the controller
+would find every reference stale.
 
 ``joint_trajectory`` (trajectory_msgs/JointTrajectory, the topic interface of ros2_controllers'
 JointTrajectoryController): an accepted trajectory replaces the current reference from the next
@@ -23,7 +27,6 @@ limits, …) is rejected with a logged reason and the previous reference continu
 from __future__ import annotations
 
 import sys
-import time
 
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -71,13 +74,10 @@ class TrajectoryNode(Node):
         self.started = False
         self.create_subscription(JointTrajectory, "joint_trajectory", self._on_joint_trajectory,
                                  QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        self.create_subscription(Float64MultiArray, "hydraulics/state", self._on_state, qos)
         if self.mode == "lockstep":
-            self.create_subscription(Float64MultiArray, "hydraulics/state", self._on_state, qos)
             self.publish(0)
             self.create_timer(0.5, self._until_started)
-        else:
-            self.t0 = time.monotonic()
-            self.create_timer(self.dt, self._tick)
         self.get_logger().info(f"{robot}: trajectory {name}, {self.n} joints, {self.mode}")
 
     def publish(self, step: int):
@@ -91,11 +91,9 @@ class TrajectoryNode(Node):
         self.pub_js.publish(self._js)
 
     def _next_step(self) -> int:
-        """The first step a trajectory received now can change: lockstep, the one after the newest
-        reference sent (the controller already holds that one); realtime, the wall clock's."""
-        if self.mode == "lockstep":
-            return self.last_step + 1
-        return max(self.last_step + 1, int(round((time.monotonic() - self.t0) / self.dt)))
+        """The first step a trajectory received now can change: the one after the newest reference
+        sent (the controller already holds that one)."""
+        return self.last_step + 1
 
     def _on_joint_trajectory(self, msg):
         step = self._next_step()
@@ -119,6 +117,15 @@ class TrajectoryNode(Node):
         except LayoutError as exc:
             self.health.count("hydraulics/state rejected", str(exc))
             return
+        if self.mode == "realtime":
+            if not self.started:           # the source's time 0 is the plant's time now
+                source, t_start = self.reference, step * self.dt
+                self.reference = lambda t: source(t - t_start)
+                self.started = True
+                self.get_logger().info(f"following the plant from step {step} (t = {t_start:.6g} s)")
+            if step + 1 > self.last_step:
+                self.publish(step + 1)
+            return
         if step == 0:              # the plant waits at step 0: a late feedforward or controller gets it too
             self.publish(0)
         self.started = True
@@ -127,9 +134,6 @@ class TrajectoryNode(Node):
         # must not leave a reference unpublished; a repeated state re-sends k + 1 (idempotent)
         for k in range(min(self.last_step + 1, step + 1), step + 2):
             self.publish(k)
-
-    def _tick(self):
-        self.publish(int(round((time.monotonic() - self.t0) / self.dt)))
 
 
 def main(args=None):
