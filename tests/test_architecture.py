@@ -80,7 +80,8 @@ EXTERNAL = {"numpy": "python3-numpy", "yaml": "python3-yaml", "scipy": "python3-
             "std_msgs": "std_msgs", "sensor_msgs": "sensor_msgs", "rosgraph_msgs": "rosgraph_msgs",
             "trajectory_msgs": "trajectory_msgs", "rcl_interfaces": "rcl_interfaces",
             "ament_index_python": "ament_index_python", "launch": "launch", "launch_ros": "launch_ros",
-            "diagnostic_msgs": "diagnostic_msgs"}
+            "diagnostic_msgs": "diagnostic_msgs", "pydantic": "python3-pydantic",
+            "pydantic_core": "python3-pydantic"}
 
 
 @pytest.mark.parametrize("package", PACKAGES)
