@@ -1,0 +1,43 @@
+# Eye-in-hand RGB-D camera, ArUco target and PBVS planner of pbvs_arm5 (seed 003 §2.1, §3, §5).
+# One file read by the simulated camera (hydro_sim.camera, camera_node), the PBVS pipeline
+# (hydro_vision) and the PBVS experiments. Units: SI (m, s, rad, px).
+robot: pbvs_arm5
+camera:
+  # Seed eq. 3: ⁴T_camera is a pure translation (d_cam, 0, h_cam) in DH frame 4 — the frame that
+  # moves with q1 … q4 (not with the gripper roll q5) and whose z axis is the gripper's pointing
+  # direction; in the URDF it is the placement of joint `gripper` in its parent. The camera's axes are
+  # frame 4's (OpenCV convention: z is the optical axis), so it looks where the gripper points.
+  # ASSUMED (the seed gives no values): 80 mm beside the wrist axis, 100 mm forward of the wrist.
+  frame_joint: gripper
+  d_cam: 0.08
+  h_cam: 0.10
+  width: 640
+  height: 480
+  fx: 615.0             # px (a RealSense D435-class colour camera at 640×480; ASSUMED)
+  fy: 615.0
+  cx: 319.5
+  cy: 239.5
+  rate: 20.0            # Hz, the seed's PBVS rate (§5.2)
+  depth_range: [0.1, 4.0]   # m: outside it the depth image holds 0 (no return), as RGB-D drivers do
+  # render options (all off by default): Gaussian pixel noise σ (grey levels), depth noise σ (m),
+  # Gaussian blur σ (px), the probability that a frame is dropped
+  pixel_noise: 0.0
+  depth_noise: 0.0
+  blur: 0.0
+  drop_probability: 0.0
+marker:
+  dictionary: DICT_4X4_50     # OpenCV's predefined ArUco dictionary
+  id: 7
+  size: 0.10                  # m, side of the black square (what solvePnP's object points span)
+  # the marker lies flat, facing up (+z of the base), its centre at the target position
+target:
+  motion: wc1                 # wc1 | wc2 | static (seed eq. 49, 50)
+  static_position: [0.10, 0.70, -0.70]   # m, the seed's resting target (eq. 49, t > 10 s)
+  noise: 0.001                # m, wc2's positioning noise bound |n(t)| ≤ 1 mm (eq. 50)
+  seed: 3                     # of wc2's noise (deterministic runs)
+planner:
+  goal_offset: [0.0, 0.0, 0.5]   # m: the gripper's goal is 0.5 m above the target (seed §5.2)
+  v_max: 0.2                  # m/s, the interpolation's speed limit (eq. 24; ASSUMED, the seed gives none)
+  period: 0.05                # s, T_interp = T_s of the B-spline: the vision period (20 Hz)
+  lost_hold: 0.5              # s: a lost marker holds the last goal this long, then the plan comes to rest
+  baseline_gain: 0.1          # λ of the interaction-matrix PBVS baseline (eq. 48)
