@@ -165,4 +165,4 @@ def test_bad_hydraulics_key_is_named(launch, tmp_path):
     path.write_text(yaml.safe_dump(desc))
     plant = launch("hydro_sim", "plant_node", "-p", f"robot:={path}")
     assert plant.wait_exit(30) == 2
-    assert "hydroid_bench.hydraulics.actuators.cylinder: missing key 'stroke'" in plant.log()
+    assert f"{path}: hydraulics.actuators.cylinder: missing key 'stroke'" in plant.log()

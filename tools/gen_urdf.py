@@ -7,10 +7,9 @@ Usage: python tools/gen_urdf.py [NAME ...] [--check]
 import sys
 from pathlib import Path
 
-import yaml
-
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT / "src" / pkg) for pkg in ("hydro_common", "hydro_dynamics")]
+from hydro_common.paths import read_description  # noqa: E402
 from hydro_dynamics.urdf_gen import ModelError, generate_urdf  # noqa: E402
 
 
@@ -21,10 +20,10 @@ def main(argv):
     yamls = [robots / f"{n}.yaml" for n in names] or sorted(robots.glob("*.yaml"))
     stale = []
     for path in yamls:
-        desc = yaml.safe_load(path.read_text())
-        if "kinematics" not in desc:
-            continue
         try:
+            _, desc = read_description(str(path))      # validated against its schema
+            if "kinematics" not in desc:
+                continue
             text = generate_urdf(desc)
         except (ModelError, ValueError) as exc:
             print(f"error: {path.name}: {exc}", file=sys.stderr)

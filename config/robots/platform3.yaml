@@ -31,7 +31,6 @@ payload:
   mass: 38.5
   com: [0.0, 0.0, 0.10]                # ASSUMED: 0.10 m above the platform's mass centre
   box: {size: [0.30, 0.30, 0.20]}      # ASSUMED inertia of a solid box
-supply_pressure: 1.0e6                 # 10 bar
 # Hydraulic legs (hydro_sim): thesis rig — 10 bar supply, ±10 V valves with 100 Hz bandwidth
 # (first order, τ = 1/(2π·100 Hz)); bore/rod from `hydro-size platform3 all --supply-pressure 10bar`
 # rounded up; valve flow, dead volumes and friction ASSUMED. x_i = l_i − 0.5 m (retracted length).

@@ -1,5 +1,5 @@
 """Where hydro's configuration lives (the ament index first, then the source tree) and the one reader
-of robot, platform and bench descriptions (no rclpy)."""
+of robot, platform and bench descriptions, which validates them against their schema (no rclpy)."""
 from __future__ import annotations
 
 import os
@@ -8,6 +8,7 @@ from pathlib import Path
 
 import yaml
 
+from .descriptions import validate_description
 from .errors import ModelError
 
 # the package that installs config/robots into share/<pkg>/config (setup.py: config=["robots"])
@@ -51,7 +52,9 @@ def robots_directory() -> Path:
 
 def read_description(name: str) -> tuple[Path, dict]:
     """(path, parsed YAML) of ``config/robots/<name>.yaml`` or of a path to such a YAML — the one
-    place a robot, platform or bench description is found and read; errors name the file."""
+    place a robot, platform or bench description is found and read. The description is validated
+    against its schema (:mod:`hydro_common.descriptions`, docs/CONFIG.md); errors name the file and
+    the key."""
     path = Path(name)
     if path.suffix not in (".yaml", ".yml"):
         path = robots_directory() / f"{name}.yaml"
@@ -63,6 +66,5 @@ def read_description(name: str) -> tuple[Path, dict]:
         description = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         raise ModelError(f"{path}: not valid YAML: {exc}") from None
-    if not isinstance(description, dict):
-        raise ModelError(f"{path}: expected a mapping at the top level")
+    validate_description(description, str(path))
     return path, description

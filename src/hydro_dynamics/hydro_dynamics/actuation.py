@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from hydro_common.errors import ModelError
+from hydro_common.descriptions import RobotActuator
+from hydro_common.schema import validate
 
 from .linkage import CylinderLinkage
 
@@ -42,25 +43,14 @@ class Actuator:
     transmission: Transmission
 
 
-def parse_actuator(spec: dict, where: str) -> Actuator:
-    for key in ("joint", "name", "type", "transmission"):
-        if key not in spec:
-            raise ModelError(f"{where}: missing key '{key}'")
-    tr = spec["transmission"]
-    kind = tr.get("type")
-    try:
-        if kind == "direct":
-            transmission = Transmission("direct")
-        elif kind == "reducer":
-            ratio = float(tr["ratio"])
-            if not ratio > 0:
-                raise ModelError(f"{where}.transmission.ratio: must be positive, got {ratio}")
-            transmission = Transmission("reducer", gear_ratio=ratio)
-        elif kind == "linkage":
-            transmission = Transmission("linkage", linkage=CylinderLinkage(
-                float(tr["a"]), float(tr["b"]), float(tr["phi0"])))
-        else:
-            raise ModelError(f"{where}.transmission.type: must be direct, reducer or linkage, got {kind!r}")
-    except KeyError as exc:
-        raise ModelError(f"{where}.transmission: missing key {exc}") from None
-    return Actuator(str(spec["name"]), str(spec["joint"]), str(spec["type"]), transmission)
+def parse_actuator(spec: dict | RobotActuator, where: str) -> Actuator:
+    """An actuator entry of a robot description (schema: hydro_common.descriptions.RobotActuator)."""
+    spec = validate(RobotActuator, spec, where)
+    tr = spec.transmission
+    if tr.type == "direct":
+        transmission = Transmission("direct")
+    elif tr.type == "reducer":
+        transmission = Transmission("reducer", gear_ratio=tr.ratio)
+    else:
+        transmission = Transmission("linkage", linkage=CylinderLinkage(tr.a, tr.b, tr.phi0))
+    return Actuator(spec.name, spec.joint, spec.type, transmission)

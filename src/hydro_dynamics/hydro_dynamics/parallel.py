@@ -19,8 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hydro_common.descriptions import Platform
 from hydro_common.errors import ModelError
 from hydro_common.paths import read_description
+from hydro_common.schema import validate
 
 from .spatial import cross, rot_x, rot_y
 from .urdf_gen import link_inertia
@@ -57,42 +59,33 @@ class Platform3:
     """Kinematics, Newton–Euler inverse dynamics, forward kinematics/dynamics and workspace."""
 
     def __init__(self, desc: dict, name: str = "platform3"):
-        def get(path):
-            node = desc
-            for key in path.split("."):
-                if not isinstance(node, dict) or key not in node:
-                    raise ModelError(f"{name}: missing key '{path}'")
-                node = node[key]
-            return node
-
+        spec = validate(Platform, desc, name)
         self.name = name
         self.description = desc
-        self.gravity = np.asarray(get("gravity"), dtype=float)
-        angles = np.deg2rad(np.asarray(get("joint_angles_deg"), dtype=float))
-        if angles.shape != (3,):
-            raise ModelError(f"{name}.joint_angles_deg: need three angles")
-        rp, rb = float(get("platform.joint_radius")), float(get("base.joint_radius"))
+        self.gravity = np.asarray(spec.gravity, dtype=float)
+        angles = np.deg2rad(np.asarray(spec.joint_angles_deg, dtype=float))
+        rp, rb = spec.platform.joint_radius, spec.base.joint_radius
         self.p_a = np.column_stack([rp * np.cos(angles), rp * np.sin(angles), np.zeros(3)])   # ᴾa_i
         self.b = np.column_stack([rb * np.cos(angles), rb * np.sin(angles), np.zeros(3)])     # ᵂb_i
-        self.min_length = float(get("legs.min_length"))
-        self.max_length = self.min_length + float(get("legs.stroke"))
-        self.m_cyl = float(get("legs.cylinder.mass"))
-        self.e_cyl = float(get("legs.cylinder.com_from_base"))
-        self.i_cyl = float(get("legs.cylinder.inertia_transverse"))
-        self.m_pis = float(get("legs.piston.mass"))
-        self.e_pis = float(get("legs.piston.com_from_platform"))
-        self.i_pis = float(get("legs.piston.inertia_transverse"))
+        legs = spec.legs
+        self.min_length = legs.min_length
+        self.max_length = self.min_length + legs.stroke
+        self.m_cyl = legs.cylinder.mass
+        self.e_cyl = legs.cylinder.com_from_base
+        self.i_cyl = legs.cylinder.inertia_transverse
+        self.m_pis = legs.piston.mass
+        self.e_pis = legs.piston.com_from_platform
+        self.i_pis = legs.piston.inertia_transverse
         if self.e_pis > self.min_length or self.e_cyl > self.min_length:
             raise ModelError(f"{name}.legs: centres of mass must lie within the shortest leg")
         self.bodies = []                    # rigid bodies moving with the platform: (m, com in P, I in P)
-        plat = get("platform")
-        self.bodies.append((float(plat["mass"]), np.asarray(plat.get("com", [0, 0, 0]), float),
+        plat = desc["platform"]
+        self.bodies.append((spec.platform.mass, np.asarray(spec.platform.com, float),
                             link_inertia(plat, f"{name}.platform")))
         self.default_payload = None
-        if "payload" in desc:
-            pay = desc["payload"]
-            self.default_payload = (float(pay["mass"]), np.asarray(pay.get("com", [0, 0, 0]), float),
-                                    link_inertia(pay, f"{name}.payload"))
+        if spec.payload is not None:
+            self.default_payload = (spec.payload.mass, np.asarray(spec.payload.com, float),
+                                    link_inertia(desc["payload"], f"{name}.payload"))
 
     # -- kinematics -------------------------------------------------------------------------
     @staticmethod

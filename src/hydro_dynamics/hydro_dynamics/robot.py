@@ -11,8 +11,10 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from hydro_common.descriptions import SerialRobot
 from hydro_common.errors import ModelError
 from hydro_common.paths import read_description, robots_directory
+from hydro_common.schema import validate
 
 from .actuation import Actuator, parse_actuator
 from .lagrange import LagrangeDynamics
@@ -29,20 +31,15 @@ class Robot:
 
     def __init__(self, description: dict, directory: Path):
         self.description = description
-        self.name = description.get("name")
-        if not self.name:
-            raise ModelError(f"{directory}: robot description has no 'name'")
-        urdf_name = description.get("urdf")
-        if not urdf_name:
-            raise ModelError(f"{self.name}: missing key 'urdf'")
-        self.urdf_path = Path(directory) / urdf_name
+        name = description.get("name") if isinstance(description, dict) else None
+        spec = validate(SerialRobot, description, str(name or directory))
+        self.name = spec.name
+        self.urdf_path = Path(directory) / spec.urdf
         if not self.urdf_path.is_file():
             raise ModelError(f"{self.name}.urdf: file {self.urdf_path} not found")
         urdf_text = self.urdf_path.read_text()
         self.chain = parse_urdf(urdf_text, source=str(self.urdf_path))  # validates inertias
-        gravity = np.asarray(description.get("gravity", [0.0, 0.0, -9.81]), dtype=float)
-        if gravity.shape != (3,):
-            raise ModelError(f"{self.name}.gravity: need three components, got {gravity.tolist()}")
+        gravity = np.asarray(spec.gravity, dtype=float)
         self.model = pin.buildModelFromXML(urdf_text)
         self.model.gravity.linear = gravity
         self.data = self.model.createData()
@@ -51,16 +48,15 @@ class Robot:
         if self.nq != len(self.joint_names) or self.nq != len(self.chain.joints):
             raise ModelError(f"{self.name}: only 1-DOF revolute/prismatic joints are supported")
         self.gravity_vector = gravity
-        ee = description.get("ee_frame", "ee")
+        ee = spec.ee_frame
         if not self.model.existFrame(ee):
             raise ModelError(f"{self.name}.ee_frame: no frame '{ee}' in {self.urdf_path.name}")
         self.ee_frame = ee
         self._ee_id = self.model.getFrameId(ee)
         self.lagrange = LagrangeDynamics(self.chain, gravity)
         self.actuators: list[Actuator] = []
-        specs = description.get("actuators", [])
-        for k, spec in enumerate(specs):
-            act = parse_actuator(spec, f"{self.name}.actuators[{k}]")
+        for k, entry in enumerate(spec.actuators):
+            act = parse_actuator(entry, f"{self.name}.actuators[{k}]")
             if act.joint not in self.joint_names:
                 raise ModelError(f"{self.name}.actuators[{k}].joint: unknown joint '{act.joint}'")
             self.actuators.append(act)

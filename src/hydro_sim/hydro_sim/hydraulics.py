@@ -1,26 +1,17 @@
 """Hydraulic actuator descriptions: YAML → the parameter records of :mod:`hydro_sim.actuator` (no rclpy).
 
-Units are SI inside (m, m², m³, Pa, N, N·m, s). Each robot YAML has a ``hydraulics`` section:
+Units are SI inside (m, m², m³, Pa, N, N·m, s). Each robot YAML has a ``hydraulics`` section with
+``fluid``, ``supply`` (constant, or a pump: :class:`Supply`) and ``actuators`` (cylinders and
+motors by name, each with its valve and optional relief, leakage, friction, end stops, held ports
+and initial chamber pressures). Its schema is :class:`hydro_common.descriptions.Hydraulics`, the
+reference of every key, default, unit and range is docs/CONFIG.md (generated from it); the
+schema rejects unknown keys (with the nearest valid name), wrong types and out-of-range values,
+this module the relations between values (``area_b ≤ area_a``, ``rod < bore``, …).
 
-```yaml
-hydraulics:
-  fluid: {bulk_modulus: 1.5e9, bulk_modulus_slope: 0.0, tank_pressure: 1.0e5, ...}
-  supply: {type: constant, pressure: 2.5e7}          # or type: pump (see Supply)
-  actuators:
-    D2: {type: cylinder, bore: 0.16, rod: 0.11, stroke: 0.9, retracted_length: 0.8, ...,
-         valve: {...}, friction: {...}, leakage: {...}, end_stop: {enabled: true}}
-```
-
-Valve flow gains accept the seeds' form (``k_q``, m³/s/√Pa at full opening, per edge or one
-value for all) or a rated flow (``rated_flow`` at ``rated_pressure_drop`` per edge), or the
-orifice form of fluid-power simulators (``discharge_coefficient`` C_q, ``density`` ρ,
-``spool_diameter`` d, ``area_gradient_fraction`` f per edge, ``max_opening`` x_v,max):
-k = C_q·π·d·f·x_v,max·√(2/ρ).
-
-``end_stop: {enabled: true}`` (default) gives a cylinder rigid stops at 0 and ``stroke`` (the plant's
-unilateral constraints; stiffness and damping keys are refused, there are none). ``ports: {a:
-{pressure: p}, b: {…}}`` holds a port at an absolute pressure (an ideal pressure source, for
-component tests on the bench: the chamber's flows go to the source).
+Valve flow gains: ``k_q`` (m³/s/√Pa at full opening, per edge or one value for all), a rated flow
+(``rated_flow`` at ``rated_pressure_drop`` per edge), or the orifice form of fluid-power simulators
+(``discharge_coefficient`` C_q, ``density`` ρ, ``spool_diameter`` d, ``area_gradient_fraction`` f
+per edge, ``max_opening`` x_v,max): k = C_q·π·d·f·x_v,max·√(2/ρ).
 """
 from __future__ import annotations
 
@@ -28,208 +19,151 @@ import math
 
 import numpy as np
 
+from hydro_common.descriptions import ConstantSupply, Cylinder, Fluid, Hydraulics, Motor, PumpSupply, Valve
 from hydro_common.errors import ModelError
+from hydro_common.schema import validate
 
 from . import kernels as K
 from .actuator import (CYLINDER, MOTOR, ActuatorParams, FluidParams, chamber_volumes, content_for_pressure,
                        effective_areas, records)
 
 EDGES = ("PA", "AT", "PB", "BT")
+_ACTUATOR = Hydraulics.model_fields["actuators"].annotation.__args__[1]   # cylinder | motor, by type
+_SUPPLY = Hydraulics.model_fields["supply"].annotation                      # constant | pump, by type
 
 
-def _get(spec, key, where, default=None, required=False):
-    if not isinstance(spec, dict):
-        raise ModelError(f"{where}: expected a mapping")
-    if key not in spec:
-        if required:
-            raise ModelError(f"{where}: missing key '{key}'")
-        return default
-    value = spec[key]
-    if isinstance(value, (list, dict)):
-        return value
-    try:
-        return float(value)       # YAML 1.1 reads 1.5e9 (no exponent sign) as a string
-    except (TypeError, ValueError):
-        if isinstance(value, str) and key in ("type", "model"):
-            return value
-        raise ModelError(f"{where}.{key}: not a number: {value!r}") from None
-
-
-def _positive(value, where):
-    if not (isinstance(value, float) and math.isfinite(value) and value > 0):
-        raise ModelError(f"{where}: must be a positive number, got {value!r}")
-    return value
-
-
-def fluid_params(spec: dict | None, where="hydraulics.fluid"):
+def fluid_params(spec: dict | Fluid | None, where="hydraulics.fluid"):
     """The :data:`~hydro_sim.actuator.FluidParams` record of a ``fluid`` section (defaults: mineral
     oil, β 1.5 GPa, 1 bar tank and atmosphere, 20 mbar vapour pressure, 0.5 bar laminar region)."""
-    spec = spec or {}
+    spec = validate(Fluid, spec or {}, where)
     f = records(FluidParams)[0]
-    f.bulk_modulus = _positive(_get(spec, "bulk_modulus", where, 1.5e9), f"{where}.bulk_modulus")
-    f.bulk_modulus_slope = _get(spec, "bulk_modulus_slope", where, 0.0)
-    f.atmospheric_pressure = _get(spec, "atmospheric_pressure", where, 1.0e5)
-    f.vapour_pressure = _get(spec, "vapour_pressure", where, 2.0e3)
-    f.tank_pressure = _get(spec, "tank_pressure", where, 1.0e5)
-    f.laminar_transition = _positive(_get(spec, "laminar_transition", where, 5.0e4),
-                                     f"{where}.laminar_transition")
+    f.bulk_modulus = spec.bulk_modulus
+    f.bulk_modulus_slope = spec.bulk_modulus_slope
+    f.atmospheric_pressure = spec.atmospheric_pressure
+    f.vapour_pressure = spec.vapour_pressure
+    f.tank_pressure = spec.tank_pressure
+    f.laminar_transition = spec.laminar_transition
     if not f.vapour_pressure < f.atmospheric_pressure <= f.tank_pressure * 10:
         raise ModelError(f"{where}: need vapour_pressure < atmospheric_pressure")
     return f
 
 
-def flow_gains(spec: dict, where: str) -> np.ndarray:
-    """Per-edge k (m³/s/√Pa at full opening) in the order PA, AT, PB, BT."""
-    if "k_q" in spec:
-        k = spec["k_q"]
-        k = [k] * 4 if not isinstance(k, (list, tuple)) else k
-    elif "rated_flow" in spec:
-        q = _positive(_get(spec, "rated_flow", where), f"{where}.rated_flow")
-        dp = _positive(_get(spec, "rated_pressure_drop", where, required=True), f"{where}.rated_pressure_drop")
-        k = [q / math.sqrt(dp)] * 4
-    elif "discharge_coefficient" in spec:
-        cq = _positive(_get(spec, "discharge_coefficient", where), f"{where}.discharge_coefficient")
-        rho = _positive(_get(spec, "density", where, 860.0), f"{where}.density")
-        d = _positive(_get(spec, "spool_diameter", where, required=True), f"{where}.spool_diameter")
-        xmax = _positive(_get(spec, "max_opening", where, required=True), f"{where}.max_opening")
-        frac = spec.get("area_gradient_fraction", 1.0)
-        frac = [frac] * 4 if not isinstance(frac, (list, tuple)) else frac
-        k = [cq * math.pi * d * float(f) * xmax * math.sqrt(2.0 / rho) for f in frac]
+def flow_gains(spec: dict | Valve, where: str) -> np.ndarray:
+    """Per-edge k (m³/s/√Pa at full opening) in the order PA, AT, PB, BT, from the valve's form:
+    ``k_q``, ``rated_flow`` at ``rated_pressure_drop``, or the orifice form."""
+    v = validate(Valve, spec, where)
+    if v.k_q is not None:
+        k = v.k_q
+    elif v.rated_flow is not None:
+        k = [v.rated_flow / math.sqrt(v.rated_pressure_drop)] * 4
     else:
-        raise ModelError(f"{where}: give k_q, rated_flow + rated_pressure_drop, or the orifice form "
-                         "(discharge_coefficient, density, spool_diameter, area_gradient_fraction, max_opening)")
-    if len(k) != 4:
-        raise ModelError(f"{where}: need 4 per-edge values (PA, AT, PB, BT)")
-    return np.array([_positive(float(v), f"{where}.k[{e}]") for v, e in zip(k, EDGES)])
+        k = [v.discharge_coefficient * math.pi * v.spool_diameter * f * v.max_opening * math.sqrt(2.0 / v.density)
+             for f in v.area_gradient_fraction]
+    return np.array(k, dtype=float)
 
 
 class ActuatorSpec:
     """One valve-controlled actuator from its YAML: ``params``, its
-    :data:`~hydro_sim.actuator.ActuatorParams` record, plus its name and kind."""
+    :data:`~hydro_sim.actuator.ActuatorParams` record, plus its name, kind, ``initial_pressures``
+    ([p_A, p_B] Pa abs, or None: holding the load) and ``position_at_zero`` (x at joint position 0
+    of a direct or reducer transmission)."""
 
-    def __init__(self, name: str, spec: dict, where: str):
+    def __init__(self, name: str, spec: dict | Cylinder | Motor, where: str):
         self.name = name
+        spec = validate(_ACTUATOR, spec, where)
         p = self.params = records(ActuatorParams)[0]
-        kind = _get(spec, "type", where, required=True)
-        if kind == "cylinder":
+        self.kind = spec.type
+        self.initial_pressures = None if spec.initial_pressures is None else tuple(spec.initial_pressures)
+        self.position_at_zero = spec.position_at_zero
+        if spec.type == "cylinder":
             p.kind = CYLINDER
-            if "area_a" in spec:       # seed 002 gives areas
-                p.area_a = _positive(_get(spec, "area_a", where), f"{where}.area_a")
-                p.area_b = _positive(_get(spec, "area_b", where, required=True), f"{where}.area_b")
+            if spec.area_a is not None:       # seed 002 gives areas
+                p.area_a, p.area_b = spec.area_a, spec.area_b
                 if p.area_b > p.area_a:
                     raise ModelError(f"{where}.area_b: must not exceed area_a")
             else:
-                bore = _positive(_get(spec, "bore", where, required=True), f"{where}.bore")
-                rod = _get(spec, "rod", where, 0.0)
-                if not 0 <= rod < bore:
+                bore, rod = spec.bore, 0.0 if spec.rod is None else spec.rod
+                if not rod < bore:
                     raise ModelError(f"{where}.rod: need 0 ≤ rod < bore")
                 p.area_a = math.pi * bore**2 / 4
                 p.area_b = p.area_a - math.pi * rod**2 / 4
-            p.stroke = _positive(_get(spec, "stroke", where, required=True), f"{where}.stroke")
-            p.volume_a = _positive(_get(spec, "dead_volume_a", where, 0.05 * p.area_a * p.stroke + 1e-6),
-                                   f"{where}.dead_volume_a")
-            p.volume_b = _positive(_get(spec, "dead_volume_b", where, 0.05 * p.area_b * p.stroke + 1e-6),
-                                   f"{where}.dead_volume_b")
-            stop = spec.get("end_stop", {})
-            if not isinstance(stop, dict) or set(stop) - {"enabled"}:
-                raise ModelError(f"{where}.end_stop: only 'enabled' (true/false) is read — the stops are rigid "
-                                 "unilateral constraints (no stiffness or damping to give)")
-            p.end_stops = 1.0 if stop.get("enabled", True) else 0.0
-            p.retracted_length = _get(spec, "retracted_length", where, 0.0)
-        elif kind == "motor":
+            p.stroke = spec.stroke
+            p.volume_a = 0.05 * p.area_a * p.stroke + 1e-6 if spec.dead_volume_a is None else spec.dead_volume_a
+            p.volume_b = 0.05 * p.area_b * p.stroke + 1e-6 if spec.dead_volume_b is None else spec.dead_volume_b
+            p.end_stops = 1.0 if spec.end_stop.enabled else 0.0
+            p.retracted_length = spec.retracted_length
+        else:
             p.kind = MOTOR
-            if "displacement_cm3_rev" in spec:
-                disp = _positive(_get(spec, "displacement_cm3_rev", where), f"{where}.displacement_cm3_rev")
-                p.displacement = disp * 1e-6 / (2 * math.pi)
+            if spec.displacement_cm3_rev is not None:
+                p.displacement = spec.displacement_cm3_rev * 1e-6 / (2 * math.pi)
             else:
-                p.displacement = _positive(_get(spec, "displacement", where, required=True),
-                                           f"{where}.displacement")
-            p.volume_a = _positive(_get(spec, "volume_a", where, required=True), f"{where}.volume_a")
-            p.volume_b = _positive(_get(spec, "volume_b", where, p.volume_a), f"{where}.volume_b")
+                p.displacement = spec.displacement
+            p.volume_a = spec.volume_a
+            p.volume_b = p.volume_a if spec.volume_b is None else spec.volume_b
+        valve = spec.valve
+        p.k_pa, p.k_at, p.k_pb, p.k_bt = flow_gains(valve, f"{where}.valve")
+        p.lap_pa, p.lap_at, p.lap_pb, p.lap_bt = valve.laps
+        p.input_range = valve.input_range
+        dyn = valve.dynamics
+        p.valve_order = dyn.order
+        if dyn.order == 2:
+            p.valve_omega, p.valve_zeta = dyn.omega_n, dyn.zeta
         else:
-            raise ModelError(f"{where}.type: must be cylinder or motor, got {kind!r}")
-        self.kind = kind
-        valve = spec.get("valve")
-        if valve is None:
-            raise ModelError(f"{where}: missing key 'valve'")
-        vw = f"{where}.valve"
-        p.k_pa, p.k_at, p.k_pb, p.k_bt = flow_gains(valve, vw)
-        laps = valve.get("laps", [0.0] * 4)
-        if len(laps) != 4:
-            raise ModelError(f"{vw}.laps: need 4 per-edge values (PA, AT, PB, BT)")
-        p.lap_pa, p.lap_at, p.lap_pb, p.lap_bt = (float(v) for v in laps)
-        p.input_range = _positive(_get(valve, "input_range", vw, 10.0), f"{vw}.input_range")
-        dyn = valve.get("dynamics", {"order": 1, "time_constant": 0.005})
-        order = int(dyn.get("order", 1))
-        p.valve_order = order
-        if order == 2:
-            p.valve_omega = _positive(_get(dyn, "omega_n", f"{vw}.dynamics", required=True),
-                                      f"{vw}.dynamics.omega_n")
-            p.valve_zeta = _positive(_get(dyn, "zeta", f"{vw}.dynamics", required=True), f"{vw}.dynamics.zeta")
-        elif order == 1:
-            p.valve_tau = _positive(_get(dyn, "time_constant", f"{vw}.dynamics", required=True),
-                                    f"{vw}.dynamics.time_constant")
-        else:
-            raise ModelError(f"{vw}.dynamics.order: must be 1 or 2")
-        p.driver_tau = _get(valve, "driver_lag", vw, 0.0)
-        relief = spec.get("relief")
+            p.valve_tau = dyn.time_constant
+        p.driver_tau = valve.driver_lag
+        relief = spec.relief
         if relief is not None:
-            rw = f"{where}.relief"
-            p.relief_pressure = _positive(_get(relief, "cracking_pressure", rw, required=True),
-                                          f"{rw}.cracking_pressure")
-            p.relief_rise = _positive(_get(relief, "pressure_rise", rw, 0.05 * p.relief_pressure),
-                                      f"{rw}.pressure_rise")
-            q_r = _positive(_get(relief, "rated_flow", rw, required=True), f"{rw}.rated_flow")
-            p.relief_gain = q_r / math.sqrt(p.relief_pressure + p.relief_rise)   # full open at p_c + Δp
-        ports = spec.get("ports", {})
-        if not isinstance(ports, dict) or set(ports) - {"a", "b"}:
-            raise ModelError(f"{where}.ports: a mapping with 'a' and/or 'b'")
-        for port, value in ports.items():
-            pressure = _positive(_get(value, "pressure", f"{where}.ports.{port}", required=True),
-                                 f"{where}.ports.{port}.pressure")
-            setattr(p, f"source_{port}", pressure)
-        leak = spec.get("leakage", {})
-        p.leak_internal = _get(leak, "internal", f"{where}.leakage", 0.0)
-        p.leak_external = _get(leak, "external", f"{where}.leakage", 0.0)
-        fr = spec.get("friction", {})
-        fw = f"{where}.friction"
-        p.coulomb = _get(fr, "coulomb", fw, 0.0)
-        p.static = _get(fr, "static", fw, p.coulomb)
-        p.stribeck_velocity = _get(fr, "stribeck_velocity", fw, 0.01)
-        p.viscous = _get(fr, "viscous", fw, 0.0)
-        p.smoothing_velocity = _positive(_get(fr, "smoothing_velocity", fw, 1e-3), f"{fw}.smoothing_velocity")
-        if fr.get("model", "stribeck") == "lugre":
+            p.relief_pressure = relief.cracking_pressure
+            p.relief_rise = 0.05 * p.relief_pressure if relief.pressure_rise is None else relief.pressure_rise
+            p.relief_gain = relief.rated_flow / math.sqrt(p.relief_pressure + p.relief_rise)   # full open at p_c + Δp
+        for port in ("a", "b"):
+            held = getattr(spec.ports, port)
+            if held is not None:
+                setattr(p, f"source_{port}", held.pressure)
+        p.leak_internal = spec.leakage.internal
+        p.leak_external = spec.leakage.external
+        fr = spec.friction
+        p.coulomb = fr.coulomb
+        p.static = p.coulomb if fr.static is None else fr.static
+        p.stribeck_velocity = fr.stribeck_velocity
+        p.viscous = fr.viscous
+        p.smoothing_velocity = fr.smoothing_velocity
+        if fr.model == "lugre":
             p.lugre = 1.0
-            p.sigma0 = _positive(_get(fr, "sigma0", fw, required=True), f"{fw}.sigma0")
-            p.sigma1 = _get(fr, "sigma1", fw, 0.0)
-            p.sigma2 = _get(fr, "sigma2", fw, p.viscous)
-        elif fr.get("model", "stribeck") != "stribeck":
-            raise ModelError(f"{fw}.model: must be stribeck or lugre")
-        if self.kind == "cylinder" and min(p.coulomb, p.static, p.stribeck_velocity, p.viscous) < 0:
-            raise ModelError(f"{fw}: coefficients must be non-negative")
+            p.sigma0 = fr.sigma0
+            p.sigma1 = fr.sigma1
+            p.sigma2 = p.viscous if fr.sigma2 is None else fr.sigma2
 
 
 class Supply:
     """Ideal constant-pressure source, or a hydraulic power unit shared by all actuators: fixed-
-    displacement pump (flow ``pump_flow``), supply line of volume ``line_volume`` with the fluid's
-    bulk modulus, pressure-relief valve opening from ``cracking_pressure`` to fully open at
-    ``full_open_pressure`` with first-order dynamics (``relief_time_constant``)."""
+    displacement pump (flow ``pump_flow``) less its leakage, supply line of volume ``line_volume``
+    with the fluid's bulk modulus, pressure-relief valve opening from ``cracking_pressure`` to fully
+    open at ``full_open_pressure`` with first-order dynamics (``relief_time_constant``).
 
-    def __init__(self, spec: dict, where="hydraulics.supply"):
-        self.kind = spec.get("type", "constant")
-        self.pressure = _positive(_get(spec, "pressure", where, required=True), f"{where}.pressure")
+    Pump leakage (``leakage``, C_leak in m³/(s·Pa)) follows the linear (laminar) leakage law of
+    pump models, Q_leak = C_leak·p with p the pressure across the pump, here p_s − p_tank
+    (Merritt, *Hydraulic Control Systems*, 1967: a pump's internal and external leakage
+    coefficients C_ip, C_ep): the line receives Q_pump − C_leak·(p_s − p_tank). A pump's
+    ``pressure`` (the line's initial pressure) defaults to its cracking pressure and vice versa."""
+
+    def __init__(self, spec: dict | ConstantSupply | PumpSupply, where="hydraulics.supply"):
+        spec = validate(_SUPPLY, spec, where)
+        self.kind = spec.type
+        self.leakage = 0.0
         if self.kind == "constant":
+            self.pressure = spec.pressure
             return
-        if self.kind != "pump":
-            raise ModelError(f"{where}.type: must be constant or pump, got {self.kind!r}")
-        self.pump_flow = _positive(_get(spec, "pump_flow", where, required=True), f"{where}.pump_flow")
-        self.line_volume = _positive(_get(spec, "line_volume", where, required=True), f"{where}.line_volume")
-        self.cracking = _positive(_get(spec, "cracking_pressure", where, self.pressure), f"{where}.cracking_pressure")
-        self.full_open = _get(spec, "full_open_pressure", where, 1.1 * self.cracking)
+        self.pressure = spec.cracking_pressure if spec.pressure is None else spec.pressure
+        self.pump_flow = spec.pump_flow
+        self.leakage = spec.leakage
+        self.line_volume = spec.line_volume
+        self.cracking = self.pressure if spec.cracking_pressure is None else spec.cracking_pressure
+        self.full_open = 1.1 * self.cracking if spec.full_open_pressure is None else spec.full_open_pressure
         if not self.full_open > self.cracking:
             raise ModelError(f"{where}: full_open_pressure must exceed cracking_pressure")
-        self.relief_gain = _positive(_get(spec, "relief_flow_gain", where, required=True), f"{where}.relief_flow_gain")
-        self.relief_tau = _positive(_get(spec, "relief_time_constant", where, 0.005), f"{where}.relief_time_constant")
+        self.relief_gain = spec.relief_flow_gain
+        self.relief_tau = spec.relief_time_constant
 
 
 class HydraulicSystem:
@@ -240,16 +174,15 @@ class HydraulicSystem:
     plain structured arrays, what the compiled bank of :mod:`hydro_sim.kernels` takes.
     """
 
-    def __init__(self, spec: dict, names: list[str], where: str = "hydraulics"):
-        if not isinstance(spec, dict):
+    def __init__(self, spec: dict | Hydraulics, names: list[str], where: str = "hydraulics"):
+        if spec is None:
             raise ModelError(f"{where}: missing section")
+        spec = validate(Hydraulics, spec, where)
         self.fluid_array = np.zeros(1, dtype=FluidParams)
-        self.fluid_array[0] = fluid_params(spec.get("fluid"), f"{where}.fluid")
+        self.fluid_array[0] = fluid_params(spec.fluid, f"{where}.fluid")
         self.fluid = self.fluid_array.view(np.recarray)[0]
-        self.supply = Supply(spec.get("supply", {}), f"{where}.supply")
-        acts = spec.get("actuators")
-        if not isinstance(acts, dict):
-            raise ModelError(f"{where}.actuators: missing section")
+        self.supply = Supply(spec.supply, f"{where}.supply")
+        acts = spec.actuators
         missing = [n for n in names if n not in acts]
         extra = [n for n in acts if n not in names]
         if missing or extra:
@@ -265,7 +198,8 @@ class HydraulicSystem:
         self.names = names
 
     def initial_states(self, x, effort, p_supply):
-        """Kernel state rows holding the actuators still under ``effort`` (actuator force/torque):
+        """Kernel state rows at rest: an actuator with ``initial_pressures`` [p_A, p_B] (its YAML
+        key) starts at those pressures; the others hold their ``effort`` (actuator force/torque):
         the chamber that carries the load is pressurised, the other sits at half supply."""
         n = len(self.specs)
         S = np.zeros((n, K.N_STATES))
@@ -283,6 +217,10 @@ class HydraulicSystem:
             elif g_a < 0:
                 g_a = 0.0
                 g_b = (g_a * a_a - effort[i]) / a_b
-            S[i, K.MA] = content_for_pressure(p_atm + g_a, v_a, f)
-            S[i, K.MB] = content_for_pressure(p_atm + g_b, v_b, f)
+            if self.specs[i].initial_pressures is not None:
+                p_a, p_b = self.specs[i].initial_pressures
+            else:
+                p_a, p_b = p_atm + g_a, p_atm + g_b
+            S[i, K.MA] = content_for_pressure(p_a, v_a, f)
+            S[i, K.MB] = content_for_pressure(p_b, v_b, f)
         return S

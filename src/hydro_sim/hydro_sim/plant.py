@@ -33,7 +33,9 @@ import numpy as np
 import pinocchio as pin
 from numba import njit
 
+from hydro_common.descriptions import Bench
 from hydro_common.errors import ModelError
+from hydro_common.schema import validate
 
 from . import kernels as K
 from .actuator import (MOTOR, chamber_pressure, chamber_volumes, content_for_pressure, hydraulic_stiffness,
@@ -72,12 +74,15 @@ def transmission(q, qd, T, x, xd, ratio):
 @njit(cache=True)
 def supply_rhs(ys, q_draw, sp, fluid, dys):
     """Power unit: line content ys[0], relief opening ys[1]; returns the supply pressure.
-    sp = [pump_flow, line_volume, cracking, full_open, relief_gain, relief_tau]."""
+    sp = [pump_flow, line_volume, cracking, full_open, relief_gain, relief_tau, leakage]; the pump
+    delivers pump_flow − leakage·(p_s − p_tank) (linear leakage law, hydraulics.Supply)."""
     f = fluid[0]
     p_s = chamber_pressure(ys[0], sp[1], f)
     target = min(max((p_s - sp[2]) / (sp[3] - sp[2]), 0.0), 1.0)
     q_relief = orifice(sp[4], max(ys[1], 0.0), p_s - f.tank_pressure, f.laminar_transition)
     dys[0] = sp[0] - q_draw - q_relief
+    if sp[6] > 0.0:
+        dys[0] -= sp[6] * (p_s - f.tank_pressure)
     dys[1] = (target - ys[1]) / sp[5]
     return p_s
 
@@ -179,7 +184,7 @@ class _HydraulicPlant:
         sup = hydraulics.supply
         self.pump = sup.kind == "pump"
         self.sp = (np.array([sup.pump_flow, sup.line_volume, sup.cracking, sup.full_open, sup.relief_gain,
-                             sup.relief_tau]) if self.pump else np.zeros(6))
+                             sup.relief_tau, sup.leakage]) if self.pump else np.zeros(7))
         self.n_supply = 2 if self.pump else 0
         self.size = 2 * n_mech + self.n_act * K.N_STATES + self.n_supply
         self.y = np.zeros(self.size)
@@ -433,7 +438,8 @@ class _HydraulicPlant:
                 real.append(a.sigma0 / max(a.coulomb, 1e-9))   # bristle pole σ0|v|/g at |v| = 1 m/s
         if self.pump:       # supply line: relief-valve flow gain against the line's compliance
             sp = self.sp
-            real.append(beta / sp[1] * sp[4] * math.sqrt(sp[3]) / (sp[3] - sp[2]) + 1.0 / sp[5])
+            real.append(beta / sp[1] * sp[4] * math.sqrt(sp[3]) / (sp[3] - sp[2]) + 1.0 / sp[5]
+                        + beta / sp[1] * sp[6])       # pump leakage: dQ/dp = C_leak
         minv = np.linalg.inv(inertia_joint)
         k_joint = np.diag(k_joint) + np.atleast_2d(stiffness)
         c_joint = np.diag(c_joint) + np.atleast_2d(damping)
@@ -461,8 +467,7 @@ class SerialPlant(_HydraulicPlant):
             if tr.linkage is not None:
                 self.T[i] = [LINKAGE, 0.0, spec.params.retracted_length, tr.linkage.a, tr.linkage.b, tr.linkage.phi0]
             else:
-                offset = float(robot.description["hydraulics"]["actuators"][act.name].get("position_at_zero", 0.0))
-                self.T[i] = [REDUCER if tr.kind == "reducer" else DIRECT, tr.gear_ratio, offset, 0, 0, 0]
+                self.T[i] = [REDUCER if tr.kind == "reducer" else DIRECT, tr.gear_ratio, spec.position_at_zero, 0, 0, 0]
             if (spec.kind == "motor") != (act.kind in ("motor", "swing_motor")):
                 raise ModelError(f"{robot.name}.hydraulics.actuators.{act.name}: type {spec.kind} does not "
                                  f"match the robot's actuator type {act.kind}")
@@ -511,50 +516,42 @@ class SerialPlant(_HydraulicPlant):
 
 class ActuatorBench(_HydraulicPlant):
     """One actuator on a test bench — seed 002's servo cylinder, or any cylinder or motor of a
-    component test. The actuator (the single entry of ``hydraulics.actuators``) moves a mass (a
-    motor: an inertia) against a damper c, a load spring K and a constant load; the measured force is
-    K·(x − x₀) (seed 002: Hooke's law through the spring). Boundary components (``bench`` keys):
+    component test. The actuator (the single entry of ``hydraulics.actuators``, under any name) moves
+    a mass (a motor: an inertia) against a damper c, a load spring K and a constant load; the
+    measured force is K·(x − x₀) (seed 002: Hooke's law through the spring). Boundary components
+    (``bench`` keys, docs/CONFIG.md):
 
     * ``motion: {velocity: [[t0, v0], [t1, v1], …]}`` — a velocity source: the actuator follows
       this piecewise-linear velocity (held after the last point) instead of its own dynamics;
     * ``initial_position``, ``initial_velocity``, ``initial_spool`` (−1 … 1),
-      ``initial_pressures: [p_A, p_B]`` (Pa abs; default: holding the load, the other chamber at
-      half supply);
+      ``initial_pressures: [p_A, p_B]`` (Pa abs; the same as the actuator's own
+      ``initial_pressures``, give one; default: holding the load, the other chamber at half supply);
     * a port held at a pressure is an actuator key, ``ports: {a: {pressure: …}}`` (hydraulics.py).
     """
 
     def __init__(self, desc: dict, dt: float = 1e-3, x0: float | None = None):
-        name = desc.get("name", "bench")
-        bench = desc.get("bench", {})
+        name = desc.get("name", "bench") if isinstance(desc, dict) else "bench"
+        model = validate(Bench, desc, name)
+        bench = model.bench
         where = f"{name}.bench"
-        acts = (desc.get("hydraulics") or {}).get("actuators")
-        if not isinstance(acts, dict) or len(acts) != 1:
-            raise ModelError(f"{name}.hydraulics.actuators: a bench has exactly one actuator")
-        hyd = HydraulicSystem(desc.get("hydraulics"), list(acts), f"{name}.hydraulics")
+        acts = model.hydraulics.actuators
+        if len(acts) != 1:
+            raise ModelError(f"{name}.hydraulics.actuators: a bench has exactly one actuator, got {len(acts)}")
+        hyd = HydraulicSystem(model.hydraulics, list(acts), f"{name}.hydraulics")
         super().__init__(hyd, 1, dt)
         self.joint_names = list(acts)
-        try:
-            self.mass = float(bench["mass"])
-            self.damping = float(bench.get("damping", 0.0))
-            self.spring = float(bench.get("spring", 0.0))
-            self.spring_zero = float(bench.get("spring_zero", 0.0))
-            self.external_force = float(bench.get("load_force", 0.0))   # constant, opposing extension
-            v0 = float(bench.get("initial_velocity", 0.0))
-            spool = float(bench.get("initial_spool", 0.0))
-            pressures = bench.get("initial_pressures")
-            pressures = None if pressures is None else [float(p) for p in pressures]
-            motion = bench.get("motion")
-            profile = None if motion is None else np.asarray(motion["velocity"], dtype=float)
-        except (KeyError, TypeError, ValueError) as exc:
-            raise ModelError(f"{where}: missing or bad key {exc}") from None
-        if not self.mass > 0:
-            raise ModelError(f"{where}.mass: must be positive")
-        if not -1.0 <= spool <= 1.0:
-            raise ModelError(f"{where}.initial_spool: must be within −1 … 1")
-        if pressures is not None and (len(pressures) != 2 or min(pressures) <= 0):
-            raise ModelError(f"{where}.initial_pressures: need [p_A, p_B], both positive (Pa abs)")
-        if profile is not None and (profile.ndim != 2 or profile.shape[1] != 2 or len(profile) < 1
-                                    or np.any(np.diff(profile[:, 0]) <= 0)):
+        self.mass = bench.mass
+        self.damping = bench.damping
+        self.spring = bench.spring
+        self.spring_zero = bench.spring_zero
+        self.external_force = bench.load_force      # constant, opposing extension
+        v0 = bench.initial_velocity
+        spool = bench.initial_spool
+        pressures = bench.initial_pressures
+        if pressures is not None and hyd.specs[0].initial_pressures is not None:
+            raise ModelError(f"{where}.initial_pressures: the actuator gives initial_pressures too; give them once")
+        profile = None if bench.motion is None else np.asarray(bench.motion.velocity, dtype=float)
+        if profile is not None and np.any(np.diff(profile[:, 0]) <= 0):
             raise ModelError(f"{where}.motion.velocity: need [[t, v], …] with increasing t")
         self.profile = profile
         self._initial = (v0, spool, pressures)
@@ -562,7 +559,7 @@ class ActuatorBench(_HydraulicPlant):
             self._stops[:] = False              # a velocity source is not stopped by the stops
             self._stop_idx = np.flatnonzero(self._stops)
             self._any_stops = False
-        self.reset(float(bench.get("initial_position", 0.0)) if x0 is None else x0, v0)
+        self.reset(bench.initial_position if x0 is None else x0, v0)
 
     def prescribed_velocity(self, t):
         """(v, dv/dt) of the velocity source at time t (piecewise linear, held at the ends)."""
