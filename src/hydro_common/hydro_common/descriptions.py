@@ -30,6 +30,9 @@ def PerEdge(**constraints):
                      BeforeValidator(_per_edge)]
 
 
+EDGE_TYPE = "number or [number × 4]"
+
+
 # -- hydraulics ----------------------------------------------------------------------------------------
 class Fluid(Schema):
     """The oil (hydro_sim.actuator.FluidParams)."""
@@ -104,7 +107,7 @@ ORIFICE = ("discharge_coefficient", "density", "spool_diameter", "area_gradient_
 
 class Valve(Schema):
     """The 4/3 servo valve: flow gain in one of three forms, laps, input range, spool dynamics."""
-    k_q: PerEdge(gt=0) = field(None, unit="m³/(s·√Pa)", default_doc="—",
+    k_q: PerEdge(gt=0) = field(None, unit="m³/(s·√Pa)", default_doc="—", type_doc=EDGE_TYPE,
                                desc="flow gain at full opening: one value or four (PA, AT, PB, BT)")
     rated_flow: Number = field(None, gt=0, unit="m³/s", default_doc="—", desc="rated flow per edge at rated_pressure_drop")
     rated_pressure_drop: Number = field(None, gt=0, unit="Pa", default_doc="required with rated_flow",
@@ -113,10 +116,10 @@ class Valve(Schema):
                                           desc="orifice form: C_q; k = C_q·π·d·f·x_v,max·√(2/ρ)")
     density: Number = field(860.0, gt=0, unit="kg/m³", desc="orifice form: ρ")
     spool_diameter: Number = field(None, gt=0, unit="m", default_doc="required (orifice form)", desc="orifice form: d")
-    area_gradient_fraction: PerEdge(gt=0) = field(1.0, unit="—",
+    area_gradient_fraction: PerEdge(gt=0) = field([1.0, 1.0, 1.0, 1.0], unit="—", type_doc=EDGE_TYPE,
                                                   desc="orifice form: f, fraction of the spool circumference opened, one or four")
     max_opening: Number = field(None, gt=0, unit="m", default_doc="required (orifice form)", desc="orifice form: x_v,max")
-    laps: PerEdge(ge=-1, le=1) = field([0.0, 0.0, 0.0, 0.0], unit="—",
+    laps: PerEdge(ge=-1, le=1) = field([0.0, 0.0, 0.0, 0.0], unit="—", type_doc=EDGE_TYPE,
                                        desc="normalised lap per edge (PA, AT, PB, BT): > 0 overlap, < 0 underlap")
     input_range: Number = field(10.0, gt=0, unit="V", desc="valve command at full opening (saturation)")
     dynamics: ValveDynamics = field(ValveDynamics(), desc="spool dynamics")

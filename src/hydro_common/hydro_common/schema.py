@@ -58,13 +58,15 @@ def Vector(n: int, item=Number):
 
 
 def field(default: Any = PydanticUndefined, *, desc: str, unit: str = "", default_doc: str | None = None,
-          **constraints):
+          range_doc: str | None = None, type_doc: str | None = None, **constraints):
     """A schema field: ``default`` (omit: required; None with ``default_doc``: a default computed by
     the code from other keys, described by ``default_doc``), ``unit`` and a one-line ``desc`` for the
-    docs, and pydantic constraints (gt, ge, lt, le, min_length, max_length)."""
+    docs, and pydantic constraints (gt, ge, lt, le, min_length, max_length). ``range_doc`` and
+    ``type_doc`` name the range and type in the docs where a validator function checks them."""
     extra = {"unit": unit}
-    if default_doc is not None:
-        extra["default_doc"] = default_doc
+    for key, value in (("default_doc", default_doc), ("range_doc", range_doc), ("type_doc", type_doc)):
+        if value is not None:
+            extra[key] = value
     if isinstance(default, (list, dict)):
         value = default
         return Field(default_factory=lambda: type(value)(value), description=desc, json_schema_extra=extra,
@@ -369,9 +371,9 @@ def reference_rows(model: type[BaseModel], prefix: str = "", stop=()):
         extra = info.json_schema_extra or {}
         ann = info.annotation
         meta = list(info.metadata)
-        rng = _range(meta) or _item_range(ann)
-        rows.append((key, type_name(Annotated[ann, *meta]) if meta else type_name(ann), _default(info), rng,
-                     extra.get("unit", ""), info.description or ""))
+        rng = extra.get("range_doc") or _range(meta) or _item_range(ann)
+        kind = extra.get("type_doc") or type_name(Annotated[(ann, *meta)] if meta else ann)
+        rows.append((key, kind, _default(info), rng, extra.get("unit", ""), info.description or ""))
         rows += _nested(ann, key, stop, rows)
     return rows
 
@@ -398,6 +400,9 @@ def _nested(ann, key, stop, rows):
             if _is_model(member):
                 out.append((f"{key} ({', '.join(tags)})", "mapping", "", "", "", member.__doc__.strip().split("\n")[0]
                             if member.__doc__ else ""))
-                out += reference_rows(member, f"{key}.", stop)
+                rows_m = reference_rows(member, f"{key}.", stop)
+                tag_keys = {f"{key}.{n}" for n, i in member.model_fields.items() if typing.get_origin(i.annotation) is Literal
+                            and len(typing.get_args(i.annotation)) == 1}
+                out += [r for r in rows_m if r[0] in tag_keys] + [r for r in rows_m if r[0] not in tag_keys]
         return out
     return []
