@@ -76,7 +76,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import GainError, Measurement
+from .base import Gain, GainError, Measurement
 from .computed_force import ComputedForceControl
 
 PARAMETERS = ("coulomb", "viscous", "stribeck")
@@ -102,25 +102,25 @@ class AdaptiveComputedForce(ComputedForceControl):
 
     GAINS = dict(
         ComputedForceControl.GAINS,
-        valve_model=(1.0, 0.0, 1.0),
-        gamma_coulomb=(2.0e9, 0.0, 1e15),
-        gamma_viscous=(5.0e11, 0.0, 1e17),
-        gamma_stribeck=(0.0, 0.0, 1e15),
-        coulomb0=(0.0, -1e4, 1e4),
-        viscous0=(0.0, -1e6, 1e6),
-        stribeck0=(0.0, -1e4, 1e4),
-        coulomb_min=(0.0, -1e4, 1e4),
-        coulomb_max=(500.0, -1e4, 1e4),
-        viscous_min=(0.0, -1e6, 1e6),
-        viscous_max=(1.0e4, -1e6, 1e6),
-        stribeck_min=(0.0, -1e4, 1e4),
-        stribeck_max=(300.0, -1e4, 1e4),
-        v_tanh=(1.0e-3, 1e-6, 1.0),
-        v_stribeck=(0.01, 1e-5, 10.0),
-        measured_velocity=(0.0, 0.0, 1.0),
-        freeze_on_saturation=(1.0, 0.0, 1.0),
-        deadzone=(0.0, 0.0, 0.1),
-        force_margin=(20.0, 1e-3, 1e4),
+        valve_model=Gain(1.0, 0.0, 1.0, "—", "1: the plant's steady orifice law (k1, k2 unused); 0: u = k1·v + k2·F"),
+        gamma_coulomb=Gain(2.0e9, 0.0, 1e15, "N²·s/m²", "adaptation gain Γ of the Coulomb level F_c"),
+        gamma_viscous=Gain(5.0e11, 0.0, 1e17, "N²·s/m⁴", "adaptation gain Γ of the viscous coefficient F_v"),
+        gamma_stribeck=Gain(0.0, 0.0, 1e15, "N²·s/m²", "adaptation gain Γ of the Stribeck amplitude (0: not adapted)"),
+        coulomb0=Gain(0.0, -1e4, 1e4, "N", "initial estimate of F_c"),
+        viscous0=Gain(0.0, -1e6, 1e6, "N·s/m", "initial estimate of F_v"),
+        stribeck0=Gain(0.0, -1e4, 1e4, "N", "initial estimate of F_s − F_c"),
+        coulomb_min=Gain(0.0, -1e4, 1e4, "N", "projection: lower bound of F_c"),
+        coulomb_max=Gain(500.0, -1e4, 1e4, "N", "projection: upper bound of F_c"),
+        viscous_min=Gain(0.0, -1e6, 1e6, "N·s/m", "projection: lower bound of F_v"),
+        viscous_max=Gain(1.0e4, -1e6, 1e6, "N·s/m", "projection: upper bound of F_v"),
+        stribeck_min=Gain(0.0, -1e4, 1e4, "N", "projection: lower bound of F_s − F_c"),
+        stribeck_max=Gain(300.0, -1e4, 1e4, "N", "projection: upper bound of F_s − F_c"),
+        v_tanh=Gain(1.0e-3, 1e-6, 1.0, "m/s", "v_t of the regressor's tanh(v/v_t)"),
+        v_stribeck=Gain(0.01, 1e-5, 10.0, "m/s", "Stribeck velocity v_s of the regressor"),
+        measured_velocity=Gain(0.0, 0.0, 1.0, "—", "1: the regressor on the measured velocity, 0: on ẋ_d"),
+        freeze_on_saturation=Gain(1.0, 0.0, 1.0, "—", "1: no adaptation on a leg whose valve saturates"),
+        deadzone=Gain(0.0, 0.0, 0.1, "m", "no adaptation while |E| ≤ deadzone"),
+        force_margin=Gain(20.0, 1e-3, 1e4, "N", "least distance kept from the valve's stall force"),
     )
 
     def __init__(self, model, gains: dict | None = None, dt: float = 1e-3):

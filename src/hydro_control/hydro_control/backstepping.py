@@ -109,7 +109,7 @@ from hydro_sim.actuator import (MOTOR, actuator_force, bulk_modulus, chamber_vol
                                 valve_opening_for_flow)
 from hydro_sim.plant import transmission
 
-from .base import Controller, GainError, Measurement
+from .base import Controller, Gain, GainError, Measurement
 
 __all__ = ["BacksteppingController", "load_gains", "thrust_model", "flow_to_opening"]
 
@@ -169,7 +169,7 @@ def load_gains(robot: str, path=None) -> dict:
     """The gains for ``robot`` from config/controllers/backstepping.yaml (``gains`` overlaid by the
     robot's section under ``robots``; hydro_control.registry.read_gains_file)."""
     from .registry import read_gains_file
-    return read_gains_file(path or "backstepping", robot)
+    return read_gains_file(path or "backstepping", robot, "backstepping")
 
 
 class BacksteppingController(Controller):
@@ -185,24 +185,25 @@ class BacksteppingController(Controller):
     reference_rows = 4
     needs_feedforward = False
 
-    #: name → (default, lower, upper). Units: k1, k2, k3, ks3 in 1/s (k2 multiplies M_jj(q)).
+    #: the gains (k2 and ks2 multiply M_jj(q); delta and disturbance_max are fractions of the
+    #: joint's effort limit)
     GAINS = {
-        "k1": (8.0, 1e-3, 1e4),                    # 1/s, z₂ = ż₁ + k₁z₁
-        "k2": (30.0, 1e-3, 1e4),                   # 1/s, K₂ = k₂·M_jj(q)
-        "k3": (40.0, 1e-3, 1e4),                   # 1/s, thrust-error decay
-        "ks3": (0.0, 0.0, 1e4),                    # 1/s, linear robust term of the thrust loop
-        "ks2": (20.0, 1e-3, 1e4),                  # 1/s, slope of the robust term at z₂ = 0 (× M_jj)
-        "delta": (0.0, 0.0, 1.0),                  # unmodelled bound δ̄ as a fraction of the effort limit
-        "disturbance_max": (0.05, 0.0, 1.0),       # |d_j| ≤ this × effort limit (projection bound)
-        "gamma_disturbance": (50.0, 0.0, 1e6),     # 1/s²: d̂̇_j = γ·M_jj(q₀)·z₂
-        "payload_min": (0.0, 0.0, 1e5),            # kg
-        "payload_max": (0.0, 0.0, 1e5),            # kg (0 = no payload adaptation)
-        "payload_initial": (0.0, 0.0, 1e5),        # kg, m̂_p at reset
-        "gamma_payload": (0.0, 0.0, 1e9),          # kg²/J: m̂̇ = −γ φ_pᵀz₂
-        "friction_compensation": (1.0, 0.0, 1.0),  # scale on the friction model
-        "spool_margin": (3.0, 1.0, 100.0),         # k₃ + k_s3 ≤ ω_spool / margin
-        "model_acceleration": (0.0, 0.0, 1.0),     # 1: q̈̂ = ABA with the measured thrust, 0: q̈_r
-        "fd_step": (1e-5, 1e-8, 1e-2),             # s, forward difference of F_d for Ḟ_dc
+        "k1": Gain(8.0, 1e-3, 1e4, "1/s", "z₂ = ż₁ + k₁z₁"),
+        "k2": Gain(30.0, 1e-3, 1e4, "1/s", "K₂ = k₂·M_jj(q)"),
+        "k3": Gain(40.0, 1e-3, 1e4, "1/s", "thrust-error decay (k3 + ks3 < spool bandwidth / spool_margin)"),
+        "ks3": Gain(0.0, 0.0, 1e4, "1/s", "linear robust term of the thrust loop"),
+        "ks2": Gain(20.0, 1e-3, 1e4, "1/s", "slope of the robust term at z₂ = 0 (× M_jj)"),
+        "delta": Gain(0.0, 0.0, 1.0, "—", "unmodelled-disturbance bound δ̄ (fraction of the effort limit)"),
+        "disturbance_max": Gain(0.05, 0.0, 1.0, "—", "projection bound |d̂_j| (fraction of the effort limit)"),
+        "gamma_disturbance": Gain(50.0, 0.0, 1e6, "1/s²", "d̂̇_j = γ·M_jj(q₀)·z₂"),
+        "payload_min": Gain(0.0, 0.0, 1e5, "kg", "point payload at the end frame: lower bound"),
+        "payload_max": Gain(0.0, 0.0, 1e5, "kg", "upper bound (0: no payload adaptation)"),
+        "payload_initial": Gain(0.0, 0.0, 1e5, "kg", "m̂_p at reset"),
+        "gamma_payload": Gain(0.0, 0.0, 1e9, "kg²/J", "m̂̇ = −γ φ_pᵀz₂"),
+        "friction_compensation": Gain(1.0, 0.0, 1.0, "—", "scale on the friction model"),
+        "spool_margin": Gain(3.0, 1.0, 100.0, "—", "k₃ + k_s3 ≤ ω_spool / margin"),
+        "model_acceleration": Gain(0.0, 0.0, 1.0, "—", "1: q̈̂ = ABA with the measured thrust, 0: q̈_r"),
+        "fd_step": Gain(1e-5, 1e-8, 1e-2, "s", "forward difference of F_d for Ḟ_dc"),
     }
     SCALAR_ONLY = ("payload_min", "payload_max", "payload_initial", "gamma_payload", "spool_margin",
                    "fd_step", "model_acceleration")

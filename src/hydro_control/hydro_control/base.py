@@ -16,7 +16,9 @@ they never step it. Inputs per step (the topic contract, docs/topics.md):
 """
 from __future__ import annotations
 
+import difflib
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -43,11 +45,21 @@ class GainError(ValueError):
     """A gain file or value the controller cannot use; the message names the key."""
 
 
+class Gain(NamedTuple):
+    """One entry of a controller's GAINS table: the declaration of a gain (the gains files' schema
+    and docs/CONFIG.md are generated from these tables, hydro_control.registry)."""
+    default: float
+    lower: float
+    upper: float
+    unit: str = ""
+    doc: str = ""
+
+
 class Controller:
     """Base class: gain validation and output saturation."""
 
-    #: gain name → (default, lower bound, upper bound); subclasses extend it
-    GAINS: dict[str, tuple[float, float, float]] = {}
+    #: gain name → Gain(default, lower bound, upper bound, unit, description); subclasses extend it
+    GAINS: dict[str, Gain] = {}
     #: reference rows the controller needs (3: q, q̇, q̈; 4 with q⃛)
     reference_rows = 3
     needs_feedforward = False
@@ -62,8 +74,8 @@ class Controller:
         self.n = len(model.hyd.specs)
         self.limit = np.asarray(model.hyd.input_range, dtype=float)
         self.gains = {}
-        for key, (default, lo, hi) in self.GAINS.items():
-            self.gains[key] = default
+        for key, gain in self.GAINS.items():
+            self.gains[key] = gain.default
         self.set_gains(gains or {})
         self.reset()
 
@@ -73,8 +85,10 @@ class Controller:
         new = dict(self.gains)
         for key, value in gains.items():
             if key not in self.GAINS:
-                raise GainError(f"unknown gain '{key}' for {type(self).__name__} (known: {sorted(self.GAINS)})")
-            _, lo, hi = self.GAINS[key]
+                close = difflib.get_close_matches(str(key), list(self.GAINS), n=1)
+                hint = f"did you mean '{close[0]}'?" if close else f"known: {sorted(self.GAINS)}"
+                raise GainError(f"unknown gain '{key}' for {type(self).__name__} ({hint})")
+            lo, hi = self.GAINS[key].lower, self.GAINS[key].upper
             arr = np.asarray(value, dtype=float)
             if arr.ndim > 1 or (arr.ndim == 1 and arr.size not in (1, self.n)):
                 raise GainError(f"gain '{key}': one value or {self.n} (one per actuator), got {arr.size}")

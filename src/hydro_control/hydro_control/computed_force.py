@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Controller, Measurement
+from .base import Controller, Gain, Measurement
 
 # thesis ch. 4 (measured on the rig), for comparison only: k1 in V/(mm/s), k2 in V/N
 THESIS_K1 = (0.0206, 0.0191, 0.0202)
@@ -45,8 +45,9 @@ class VelocityControl(Controller):
     uses_joint_states = False            # cylinder-length space: lengths and velocities only
 
     GAINS = {
-        "k1": (50.0, 1e-3, 1e4),        # V/(m/s); placeholder default — use the calibrated value
-        "Kp": (20.0, 0.0, 1e3),         # 1/s (thesis §4.2: 20)
+        "k1": Gain(50.0, 1e-3, 1e4, "V/(m/s)", "valve volts per piston velocity (u = k1·ẋ_p^d); 'calibrate': "
+                   "identified on the plant (the default 50 is a placeholder)"),
+        "Kp": Gain(20.0, 0.0, 1e3, "1/s", "position gain of ẋ_p^d = ẋ_d + Kp·(x_d − x) (thesis §4.2: 20)"),
     }
 
     def reset(self) -> None:
@@ -88,7 +89,8 @@ class VelocityControl(Controller):
 class ComputedForceControl(VelocityControl):
     """Computed-force control: u = k1·ẋ_p^d + k2·F_L (eq. 2.60), F_L = the F_ff row of ``feedforward``."""
 
-    GAINS = dict(VelocityControl.GAINS, k2=(0.0, 0.0, 10.0))   # V/N
+    GAINS = dict(VelocityControl.GAINS, k2=Gain(0.0, 0.0, 10.0, "V/N", "valve volts per load force (u += k2·F_L); "
+                                                  "'calibrate': identified on the plant (thesis eq. 4.1)"))
     needs_feedforward = True
 
     def force_term(self, feedforward):

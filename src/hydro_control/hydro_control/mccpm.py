@@ -23,14 +23,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Measurement
+from .base import Gain, Measurement
 from .computed_force import ComputedForceControl, VelocityControl
 
 MCCPM_GAINS = {
-    "Kv": (10.0, 0.0, 1e3),
-    "Kiv": (20.0, 0.0, 1e5),
-    "v_int_max": (0.02, 0.0, 1.0),
-    "v_min": (1e-4, 1e-9, 1.0),
+    "Kv": Gain(10.0, 0.0, 1e3, "1/s", "gain on the contour error E_r (adds to Kp across the path)"),
+    "Kiv": Gain(20.0, 0.0, 1e5, "1/s²", "gain on the integral of the contour error"),
+    "v_int_max": Gain(0.02, 0.0, 1.0, "m/s", "anti-windup clamp of Kiv·∫E_r dt per cylinder"),
+    "v_min": Gain(1e-4, 1e-9, 1.0, "m/s", "below ‖Ṗ_a + Ṗ_d‖ the path direction is undefined: E_r = E"),
 }
 
 

@@ -59,7 +59,7 @@ from numba import njit
 
 from hydro_sim.actuator import MOTOR, actuator_force
 
-from .base import Controller, Measurement
+from .base import Controller, Gain, Measurement
 
 MODES = ("position", "force")
 # error scaling of the gain units: m → mm (rad → mrad) in position mode, N in force mode
@@ -87,16 +87,15 @@ class PIDController(Controller):
     pressures; the default elsewhere). ``anti_windup=False`` integrates through saturation (for
     comparison only)."""
 
-    GAINS = {
-        # key: (default, lower, upper) — units in the module docstring
-        "position_kp": (0.4, 0.0, 1e3),       # V/mm
-        "position_ki": (0.08, 0.0, 1e4),      # V/(mm·s)
-        "position_kd": (1.0, 0.0, 1e2),       # V·s/mm
-        "force_kp": (4.4, 0.0, 1e3),          # V/N
-        "force_ki": (0.02, 0.0, 1e4),         # V/(N·s)
-        "force_kd": (0.0, 0.0, 1e2),          # V·s/N
-        "derivative_filter": (0.01, 1e-4, 1.0),   # T_f, s
-        "transfer_time": (0.05, 0.0, 10.0),        # T_b, s: decay of the bumpless-switch term
+    GAINS = {   # units in the module docstring (mm and mrad of motors, N and N·m of motors)
+        "position_kp": Gain(0.4, 0.0, 1e3, "V/mm", "position mode: proportional"),
+        "position_ki": Gain(0.08, 0.0, 1e4, "V/(mm·s)", "position mode: integral"),
+        "position_kd": Gain(1.0, 0.0, 1e2, "V·s/mm", "position mode: derivative (of the measurement, filtered)"),
+        "force_kp": Gain(4.4, 0.0, 1e3, "V/N", "force mode: proportional"),
+        "force_ki": Gain(0.02, 0.0, 1e4, "V/(N·s)", "force mode: integral"),
+        "force_kd": Gain(0.0, 0.0, 1e2, "V·s/N", "force mode: derivative (of the measurement, filtered)"),
+        "derivative_filter": Gain(0.01, 1e-4, 1.0, "s", "T_f of the derivative's first-order filter"),
+        "transfer_time": Gain(0.05, 0.0, 10.0, "s", "T_b: decay of the bumpless mode-switch term"),
     }
     initial_mode = "position"
 
@@ -258,6 +257,6 @@ class PIDForce(PIDController):
 # -- gain files ------------------------------------------------------------------------------------
 def load_gains(name) -> dict:
     """The ``gains`` mapping of a gains YAML (a name under config/controllers or a path; the
-    registry's reader). Keys are validated by the controller (set_gains)."""
+    registry's reader, which validates it against the PID gains)."""
     from .registry import read_gains_file
-    return read_gains_file(name)
+    return read_gains_file(name, controller="pid")
