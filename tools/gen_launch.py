@@ -8,9 +8,9 @@ import pprint
 import sys
 from pathlib import Path
 
-import yaml
-
 ROOT = Path(__file__).resolve().parents[1]
+sys.path[:0] = [str(ROOT / "src" / pkg) for pkg in ("hydro_common", "hydro_bringup")]
+from hydro_bringup.launcher import ScenarioError, load_scenario  # noqa: E402
 TEMPLATE = '''"""{description} — generated from config/scenarios/{name}.yaml by tools/gen_launch.py.
 
 ros2 launch hydro_bringup {name}.launch.py
@@ -47,8 +47,11 @@ def main(argv):
     check = "--check" in argv
     stale = []
     for path in sorted((ROOT / "config" / "scenarios").glob("*.yaml")):
-        desc = yaml.safe_load(path.read_text())
-        desc.setdefault("name", path.stem)
+        try:
+            desc = load_scenario(path)          # validated against its schema
+        except ScenarioError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
         out = ROOT / "src" / "hydro_bringup" / "launch" / f"{path.stem}.launch.py"
         text = render(desc)
         if check:

@@ -11,19 +11,45 @@ import sys
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import yaml
 
-from .run import find_executable
+from hydro_common.schema import Number, Schema, field, validate
 
-NODE_KEYS = {"name", "package", "executable", "parameters", "remappings", "namespace", "required", "arguments"}
+from .run import find_executable
 
 
 class ScenarioError(ValueError):
     pass
 
 
+class ScenarioNode(Schema):
+    """A node process of a scenario."""
+    name: str = field(desc="node name (remaps __node), also its log file's name")
+    package: str = field(desc="package of the executable")
+    executable: str = field(desc="the executable (lib/<package>/<executable>)")
+    parameters: dict[str, Any] = field({}, desc="ROS parameters (each node validates its own at start)")
+    remappings: dict[str, str] = field({}, desc="topic remappings, from: to")
+    namespace: str = field(None, default_doc="the scenario's", desc="ROS namespace")
+    required: bool = field(True, desc="its exit stops the scenario (a non-zero exit code is the launch's)")
+    arguments: list[Any] = field([], desc="command-line arguments before --ros-args")
+
+
+class Scenario(Schema):
+    """A scenario (config/scenarios/<name>.yaml): the processes ``hydro launch`` starts."""
+    name: str = field(None, default_doc="file name", desc="scenario name")
+    description: str = field(None, default_doc="name", desc="one line (the generated launch file's docstring)")
+    duration: Number = field(0.0, ge=0, unit="s", desc="stop at this simulation time (the plant's clock, "
+                                                       "else wall time); 0: at Ctrl-C or when a required node exits")
+    namespace: str = field(None, default_doc="none", desc="ROS namespace of every node")
+    domain_id: int = field(None, ge=0, le=232, default_doc="private", desc="ROS_DOMAIN_ID (default: one private to the launch)")
+    nodes: list[ScenarioNode] = field(min_length=1, desc="the node processes, started in this order")
+
+
 def load_scenario(path) -> dict:
+    """The scenario of a YAML path (or a name in config/scenarios), validated against
+    :class:`Scenario` (ScenarioError names the file and key); ``name`` and ``path`` filled in."""
     path = Path(path)
     if not path.is_file():
         from hydro_common.paths import config_directory
@@ -35,18 +61,7 @@ def load_scenario(path) -> dict:
         desc = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         raise ScenarioError(f"{path}: not valid YAML: {exc}") from None
-    if not isinstance(desc, dict) or not isinstance(desc.get("nodes"), list) or not desc["nodes"]:
-        raise ScenarioError(f"{path}: needs a non-empty 'nodes' list")
-    for i, node in enumerate(desc["nodes"]):
-        where = f"{path.name}: nodes[{i}]"
-        if not isinstance(node, dict):
-            raise ScenarioError(f"{where}: expected a mapping")
-        for key in ("name", "package", "executable"):
-            if key not in node:
-                raise ScenarioError(f"{where}: missing key '{key}'")
-        unknown = set(node) - NODE_KEYS
-        if unknown:
-            raise ScenarioError(f"{where}: unknown keys {sorted(unknown)} (allowed: {sorted(NODE_KEYS)})")
+    validate(Scenario, desc, str(path), error=ScenarioError)
     desc.setdefault("name", path.stem)
     desc["path"] = str(path)
     return desc
