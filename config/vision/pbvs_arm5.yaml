@@ -65,3 +65,8 @@ planner:
   period: 0.05                # s, T_interp = T_s of the B-spline: the vision period (20 Hz)
   lost_hold: 0.5              # s: a lost marker holds the last goal this long, then the plan comes to rest
   baseline_gain: 0.1          # λ of the interaction-matrix PBVS baseline (eq. 48)
+  # keys read by hydro_vision.pbvs (defaults in brackets):
+  degree: 3                   # B-spline degree: 3 = the seed's cubic (C², jerk piecewise constant), 5 = quintic (C⁴) [3]
+  aim: goal                   # pitch of the IK: the gripper points from the goal (goal) or from the interpolated point (interp) towards the target [goal]
+  joint_speed_fraction: 0.5   # each 20 Hz joint step is scaled so that no joint exceeds this fraction of kinematics.limits.velocity [1.0]
+  baseline_law: as_written    # eq. 48 as printed, q̇ = −λ(‖e‖J)⁺e (constant speed λ), or quadratic, q̇ = −λ‖e‖J⁺e [as_written]
