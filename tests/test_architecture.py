@@ -26,7 +26,7 @@ ALLOWED = {
     "hydro_sim": {"hydro_common", "hydro_dynamics"},
     "hydro_control": {"hydro_common", "hydro_dynamics", "hydro_sim"},
     "hydro_vision": {"hydro_common", "hydro_dynamics"},
-    "hydro_studies": {"hydro_common", "hydro_dynamics", "hydro_sim", "hydro_control"},
+    "hydro_studies": {"hydro_common", "hydro_dynamics", "hydro_sim", "hydro_control", "hydro_vision"},
     "hydro_bringup": set(PACKAGES) - {"hydro_bringup"},
 }
 ROS_RUNTIME = {"rclpy", "launch", "launch_ros"}

@@ -12,6 +12,7 @@
   <exec_depend>hydro_sim</exec_depend>
   <exec_depend>hydro_control</exec_depend>
   <exec_depend>hydro_vision</exec_depend>
+  <exec_depend>hydro_studies</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

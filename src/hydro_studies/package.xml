@@ -9,6 +9,9 @@
 
   <exec_depend>hydro_common</exec_depend>
   <exec_depend>hydro_dynamics</exec_depend>
+  <exec_depend>hydro_sim</exec_depend>
+  <exec_depend>hydro_control</exec_depend>
+  <exec_depend>hydro_vision</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -7,7 +7,7 @@
   hydro bag record -o DIR (-a | TOPICS...) [--storage mcap|sqlite3] | info DIR | play DIR [--rate R] [--loop] [--topics ...] [--clock]
   hydro report BAG --out DIR                       results table and plots of a recorded run
   hydro experiment NAME [--out DIR] [--short] [--transport inprocess|dds] [--only GLOB]
-                                                   the seeds' control experiments (hydro_control)
+                                                   the seeds' experiments (hydro_control, hydro_studies)
 """
 from __future__ import annotations
 
@@ -124,8 +124,9 @@ def main(argv=None) -> int:
 def cmd_experiment(args) -> int:
     from pathlib import Path
 
-    from hydro_control.experiments import available
-    found = available()
+    from hydro_control.experiments import available as control_experiments
+    from hydro_studies.experiments import available as vision_experiments
+    found = {**control_experiments(), **vision_experiments()}
     if not args.name:
         for name, module in sorted(found.items()):
             print(f"{name:20s} {getattr(module, 'DESCRIPTION', '')}")
