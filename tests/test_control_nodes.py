@@ -37,7 +37,7 @@ def test_a_bad_gains_file_exits_2_with_one_line_naming_the_key(launch, tmp_path,
     log = ctrl.log()
     assert "Traceback" not in log, log
     errors = [line for line in log.splitlines() if "ERROR" in line]
-    assert len(errors) == 1 and f"'{key}'" in errors[0] and "cannot start" in errors[0], log
+    assert len(errors) == 1 and f"{path}: gains.{key}: " in errors[0] and "cannot start" in errors[0], log
 
 
 # -- controller_node: gains.<name> at run time -----------------------------------------------------
