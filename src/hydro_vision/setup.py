@@ -8,4 +8,5 @@ from hydro_setup import ament_python_package  # noqa: E402
 
 ament_python_package(
     HERE,
+    scripts={"pbvs_node": "hydro_vision.pbvs_node:main"},
 )

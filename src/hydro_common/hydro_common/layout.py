@@ -121,6 +121,10 @@ FEEDFORWARD = ArrayLayout("feedforward", ("effort", "joint"), rows=(2,),
 HYDRAULICS = ArrayLayout("hydraulics/state", ("quantity", "actuator"), rows=(5,),
                          row_names=("p_a", "p_b", "spool", "length", "velocity"), stamped=True)
 VALVE_COMMAND = ArrayLayout("valve_command", ("actuator",), stamped=True)
+# the true target position (x, y, z m, base frame) of a camera frame, stamped with its plant step
+CAMERA_TARGET = ArrayLayout("camera/target", ("position",), stamped=True)
+# the PBVS node's estimate of it (x, y, z m, base frame), stamped with the frame's plant step
+VISION_TARGET = ArrayLayout("vision/target", ("position",), stamped=True)
 
 
 # -- the checks ------------------------------------------------------------------------------------
