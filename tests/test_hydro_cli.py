@@ -37,7 +37,7 @@ def test_run_resolves_executables_through_the_ament_index():
                          text=True, timeout=60)
     assert out.returncode == 0 and "hdhsm" in out.stdout
     out = subprocess.run([HYDRO, "run", "hydro_sim", "nope"], capture_output=True, text=True, timeout=60)
-    assert out.returncode == 1 and "no executable 'nope' in package 'hydro_sim' (found: plant_node)" in out.stderr
+    assert out.returncode == 1 and "no executable 'nope' in package 'hydro_sim' (found: camera_node, plant_node)" in out.stderr
 
 
 def test_record_info_play_echo(launch, ros, domain_id, tmp_path):

@@ -10,5 +10,6 @@ ament_python_package(
     HERE,
     scripts={
         "plant_node": "hydro_sim.plant_node:main",
+        "camera_node": "hydro_sim.camera_node:main",
     },
 )
