@@ -42,6 +42,15 @@ def eq25(q):
                      A2 * np.sin(s2) + A3 * np.sin(s23) + A4 * np.sin(s234)], axis=-1)
 
 
+def pin_jacobian(q4):
+    """3×4 position Jacobian of the ee frame by Pinocchio (world-aligned), q5 = 0.3."""
+    q5 = np.r_[np.asarray(q4, float)[:4], 0.3]
+    frame = ROBOT.model.getFrameId(ROBOT.ee_frame)
+    pin.computeJointJacobians(ROBOT.model, ROBOT.data, q5)
+    pin.framesForwardKinematics(ROBOT.model, ROBOT.data, q5)
+    return pin.getFrameJacobian(ROBOT.model, ROBOT.data, frame, pin.LOCAL_WORLD_ALIGNED)[:3, :4]
+
+
 def random_q(n):
     return RNG.uniform(LOWER[:4], UPPER[:4], size=(n, 4))
 
@@ -86,7 +95,7 @@ def test_step_length_has_the_tanh_shape():
     assert np.allclose((small - d) / small, x**2 / 3, rtol=0.01, atol=1e-15)
     assert np.all(d < small)                                      # never past the goal
     far = step_length(np.array([10 * scale, 100 * scale]), V, T)
-    assert np.allclose(far, scale, rtol=1e-8)                    # saturates at v_max·T; observed 4e-9
+    assert np.all(far <= scale) and np.allclose(far, scale, rtol=1e-8)   # saturates: 1 − tanh 10 = 4e-9
     assert step_length(0.0, V, T) == 0.0
 
 
@@ -100,8 +109,8 @@ def test_static_goal_is_reached_monotonically_as_the_closed_form_recursion():
         p = interp.step(goal)
         x = x - math.tanh(x)                                      # x_n = x_(n−1) − tanh x_(n−1)
         steps += 1
-        assert np.linalg.norm(goal - p) == pytest.approx(x * V * T, abs=1e-12)   # observed 1e-16
-        assert np.allclose(np.cross(p - start, direction), 0.0, atol=1e-12)      # on the straight line
+        assert np.linalg.norm(goal - p) == pytest.approx(x * V * T, abs=2e-14)   # observed 2e-15
+        assert np.allclose(np.cross(p - start, direction), 0.0, atol=2e-14)      # on the straight line; observed 1.3e-15
     # about one v_max·T per step while far, then 3–4 steps to machine precision
     assert steps <= math.ceil(np.linalg.norm(goal - start) / (V * T)) + 4
 
@@ -114,7 +123,7 @@ def test_literal_reading_with_a_lagging_gripper_overshoots():
     for _ in range(100):
         points.append(interpolation_step(points[-1], goal, V, T, p_gripper=points[-3]))
     overshoot = max(p[0] for p in points) - goal[0]
-    assert overshoot > 0.5 * V * T                                # observed 1.6·v_max·T
+    assert overshoot > 0.5 * V * T                                # observed 1.7·v_max·T
     own = [np.zeros(3)]
     for _ in range(100):
         own.append(interpolation_step(own[-1], goal, V, T))
@@ -143,8 +152,8 @@ def test_ik_round_trip_against_pinocchio():
         worst_phi = max(worst_phi, abs(wrapped(res.q[1] + res.q[2] + res.q[3] - phi)))
         # the pitch constraint seen by Pinocchio: the approach axis has elevation φ
         assert math.asin(np.clip(pose[2, 2], -1, 1)) == pytest.approx(math.asin(math.sin(phi)), abs=1e-7)
-    assert worst_p < 1e-9, worst_p                               # observed 1.1e-15
-    assert worst_phi < 1e-9, worst_phi                           # observed 4.4e-16
+    assert worst_p < 1e-9, worst_p                               # observed 8.7e-16
+    assert worst_phi < 1e-9, worst_phi                           # observed 8.9e-16
 
 
 def test_gripper_points_at_the_target():
@@ -153,8 +162,8 @@ def test_gripper_points_at_the_target():
     res = ARM.solve(goal, direction=target - goal)
     assert res.reachable and res.pitch == -math.pi / 2
     pose = ROBOT.ee_pose(np.r_[res.q, 0.0])
-    assert np.allclose(pose[:3, 2], [0.0, 0.0, -1.0], atol=1e-12)   # straight down; observed 2e-16
-    assert np.allclose(pose[:3, 3], goal, atol=1e-12)
+    assert np.allclose(pose[:3, 2], [0.0, 0.0, -1.0], atol=4e-15)   # straight down; observed 4e-16
+    assert np.allclose(pose[:3, 3], goal, atol=4e-15)                # observed 2e-16
     # a direction inside the arm's vertical plane is followed exactly: the approach axis along it
     for q in random_q(50):
         p = fk(q)
@@ -162,7 +171,7 @@ def test_gripper_points_at_the_target():
         res = ARM.solve(p, direction=u, q_ref=q)
         if res.reachable:
             axis = ROBOT.ee_pose(np.r_[res.q, 0.0])[:3, 2]
-            assert np.allclose(axis, u / np.linalg.norm(u), atol=1e-9)   # observed 5e-16
+            assert np.allclose(axis, u / np.linalg.norm(u), atol=1e-13)  # observed 8e-15
     # across the plane only the projection can be followed
     assert pitch_toward([1.0, 0.0, -1.0], 0.0) == pytest.approx(-math.pi / 2)
 
@@ -244,9 +253,9 @@ def test_unreachable_points_are_clamped_to_the_nearest_reachable_point(p, phi):
     assert res.clamp_distance == pytest.approx(np.linalg.norm(p - res.point), abs=1e-12)
     assert abs(wrapped(res.q[1:].sum() - phi)) < 1e-9
     brute = brute_distance(p, phi)
-    # no sampled reachable point is nearer; the sample's spacing (≈ 5 mrad, ≤ 1.6 m/rad) bounds the rest
+    # no sampled reachable point is nearer, and the sample (5 mrad in q2, q3; 29 mrad in q1) comes close
     assert brute >= res.clamp_distance - 1e-9
-    assert brute <= res.clamp_distance + 0.02                    # observed ≤ 4 mm
+    assert brute <= res.clamp_distance + 2e-3                    # observed ≤ 0.17 mm
     again = ARM.solve(res.point, pitch=phi, q_ref=res.q)          # the clamped point is reachable
     assert again.clamp_distance < 1e-9
 
@@ -262,17 +271,12 @@ def test_clamp_distance_grows_with_the_distance_outside():
 
 
 def test_position_jacobian_against_pinocchio_and_finite_differences():
-    frame = ROBOT.model.getFrameId(ROBOT.ee_frame)
     for q in random_q(50):
         J = ARM.jacobian(q)
-        q5 = np.r_[q, 0.3]
-        pin.computeJointJacobians(ROBOT.model, ROBOT.data, q5)
-        pin.framesForwardKinematics(ROBOT.model, ROBOT.data, q5)
-        Jp = pin.getFrameJacobian(ROBOT.model, ROBOT.data, frame, pin.LOCAL_WORLD_ALIGNED)[:3, :4]
-        assert np.allclose(J, Jp, atol=1e-12)                     # observed 4e-16
+        assert np.allclose(J, pin_jacobian(q), atol=4e-15)         # observed 4.4e-16
         h = 1e-6
         fd = np.array([(fk(q + h * e) - fk(q - h * e)) / (2 * h) for e in np.eye(4)]).T
-        assert np.allclose(J, fd, atol=1e-8)                      # observed 5e-11
+        assert np.allclose(J, fd, atol=3e-9)                      # observed 3.1e-10
 
 
 # == eq. 27–29: the online B-spline ===========================================================
@@ -289,7 +293,7 @@ def test_basis_matrices():
             spline = BSpline(np.arange(3 * p + 2.0), c, p)
             u = np.linspace(0, 1, 11)
             mine = (u[:, None] ** np.arange(p, -1, -1)) @ m[:, j]
-            assert np.allclose(mine, spline(p + u), atol=1e-14)   # observed 1e-16
+            assert np.allclose(mine, spline(p + u), atol=2e-15)   # observed 2.2e-16
 
 
 def feed(spline, points):
@@ -315,7 +319,7 @@ def test_online_spline_is_eq29_against_scipy(degree):
     for k in range(4):
         expect = ref(ts, nu=k)
         scale = np.abs(expect).max()
-        assert np.allclose(got[:, k], expect, rtol=0, atol=1e-9 * scale), k   # observed 3e-14·scale
+        assert np.allclose(got[:, k], expect, rtol=0, atol=1e-13 * scale), k   # observed 1.1e-14·scale
     one = np.array([s.sample(t) for t in ts[::97]])
     assert np.allclose(one, got[::97], rtol=0, atol=1e-12)
 
@@ -420,12 +424,12 @@ def test_derivatives_against_finite_differences(degree):
         fd2 = (s.sample(t + h)[0] - 2 * rows[0] + s.sample(t - h)[0]) / h**2
         fd3 = (s.sample(t + 2 * h)[0] - 2 * s.sample(t + h)[0] + 2 * s.sample(t - h)[0]
                - s.sample(t - 2 * h)[0]) / (2 * h**3)
-        assert np.allclose(rows[1], fd1, rtol=1e-6, atol=1e-7)     # observed 2e-10
-        assert np.allclose(rows[2], fd2, rtol=1e-4, atol=1e-3)     # observed 5e-6
-        assert np.allclose(rows[3], fd3, rtol=1e-2, atol=50.0)     # observed ≈ 4 (h³ cancellation)
+        assert np.allclose(rows[1], fd1, rtol=0, atol=2e-7)        # observed 1.5e-8
+        assert np.allclose(rows[2], fd2, rtol=0, atol=1e-5)        # observed 1.1e-6
+        assert np.allclose(rows[3], fd3, rtol=0, atol=2.0)         # observed 0.16 of |q⃛| ≈ 400–900 (h³ cancellation)
         # and the jerk against differences of the acceleration, much cleaner
         fd3a = (s.sample(t + h)[2] - s.sample(t - h)[2]) / (2 * h)
-        assert np.allclose(rows[3], fd3a, rtol=1e-6, atol=1e-4)    # observed 1e-7
+        assert np.allclose(rows[3], fd3a, rtol=0, atol=2e-4)       # observed 1.6e-5
 
 
 def test_start_at_rest_and_the_hold_of_a_late_point():
@@ -468,14 +472,15 @@ def test_baseline_law_against_its_definition():
         h = 1e-6
         J = np.array([(fk(q + h * v) - fk(q - h * v)) / (2 * h) for v in np.eye(4)]).T   # finite differences
         L = B.interaction_matrix(ARM, q, goal)
-        assert np.allclose(L, np.linalg.norm(e) * J, atol=1e-8)   # observed 1e-10
+        assert np.allclose(L, np.linalg.norm(e) * J, atol=4e-9)   # observed 4e-10 (the differences)
         v = B.baseline_rate(ARM, q, goal, 0.1, "as_written")
-        assert np.allclose(v, -0.1 * np.linalg.pinv(L) @ e, atol=1e-8)
+        assert np.allclose(v, -0.1 * np.linalg.pinv(np.linalg.norm(e) * J) @ e, atol=4e-9)
         # as written the gripper moves at the constant speed λ towards the goal (L⁺ = J⁺/‖e‖)
-        assert np.allclose(J @ v, -0.1 * e / np.linalg.norm(e), atol=1e-8)
-        assert abs(np.linalg.svd(J)[2][-1] @ v) < 1e-8           # minimum norm: no null-space part
+        assert np.allclose(J @ v, -0.1 * e / np.linalg.norm(e), atol=1e-9)   # observed 6e-11
+        null = np.linalg.svd(pin_jacobian(q))[2][-1]
+        assert abs(null @ v) < 1e-13 * max(1, np.linalg.norm(v))  # minimum norm: no null-space part; observed 9e-15
         vq = B.baseline_rate(ARM, q, goal, 0.1, "quadratic")
-        assert np.allclose(J @ vq, -0.1 * np.linalg.norm(e) * e, atol=1e-8)
+        assert np.allclose(J @ vq, -0.1 * np.linalg.norm(e) * e, atol=2e-9)  # observed 1.4e-10
     assert not np.any(B.baseline_rate(ARM, np.zeros(4), ARM.point(np.zeros(4)), 0.1))   # exactly at it
     # 4e-16 m off (Pinocchio's rounding of the same point), as written it still asks for speed λ
     v = B.baseline_rate(ARM, np.zeros(4), fk(np.zeros(4)), 0.1)
@@ -495,11 +500,11 @@ def test_baseline_converges_on_a_static_target_as_its_closed_form(law):
         # ‖e(t)‖ = ‖e0‖ − λt until the goal, then chatter of about λ·dt
         arrive = e0 / 0.1
         on_way = ts < arrive - 0.1
-        assert np.allclose(dist[on_way], e0 - 0.1 * ts[on_way], atol=2e-3)   # observed 3e-4 (path curvature)
-        assert dist[ts > arrive + 0.2].max() < 3 * 0.1 * dt                  # observed 1e-4
+        assert np.allclose(dist[on_way], e0 - 0.1 * ts[on_way], atol=1e-3)   # observed 1.0e-4 (≈ λ·dt)
+        assert dist[ts > arrive + 0.2].max() < 3 * 0.1 * dt                  # observed 9.8e-5
     else:
         expect = e0 / (1 + 0.1 * e0 * ts)                       # ė = −λ‖e‖e
-        assert np.allclose(dist, expect, rtol=2e-3)             # observed 4e-4 (Euler, J curvature)
+        assert np.allclose(dist, expect, rtol=2e-4)             # observed 1.5e-5 (Euler)
         assert np.all(np.diff(dist) <= 1e-15)
 
 
@@ -542,9 +547,10 @@ def test_static_target_converges_within_1mm_and_comes_to_rest(degree):
     dist = np.linalg.norm(np.array([fk(q) for q in rows[::10, 0]]) - goal, axis=1)
     t_1mm = ts[::10][np.argmax(dist < 1e-3)]
     assert dist[-1] < 1e-9 and np.all(dist[ts[::10] >= t_1mm] < 1e-3)
-    # the approach runs at most at v_max: ≈ distance/v_max + the spline's delay
+    # the approach runs at most at v_max (eq. 24), and not much slower: the joint-speed limit while the
+    # pitch turns to −π/2, one period of margin and the spline's delay
     d0 = np.linalg.norm(fk(START) - goal)
-    assert t_1mm < d0 / V + 1.0                                    # observed d0/V + 0.35 s
+    assert (d0 - 1e-3) / V <= t_1mm < d0 / V + 1.5                 # observed d0/V + 0.70 s (cubic), + 0.76 s (quintic)
     assert np.array_equal(rows[-1, 0], rows[-200, 0]) and not np.any(rows[-200:, 1:])
     assert np.all(rows[:, 0, 4] == START[4])                         # q5 held
     pose = ROBOT.ee_pose(rows[-1, 0])
@@ -609,19 +615,17 @@ def test_baseline_planner_has_the_same_interface():
     target = np.array(CONFIG["target"]["static_position"])
     baseline = BaselinePlanner(ROBOT, PLANNER, START, 0.0)
     first = baseline.reference(0.0)
-    assert first.shape == (4, 5) and np.array_equal(first[0], START)
-
-    def seen(t):
-        return None if t >= 4.0 else target
-
-    ts, rows, steps = run(baseline, seen, 6.0)
+    assert first.shape == (4, 5) and np.array_equal(first[0], START) and not np.any(first[1:])
+    ts, rows, steps = run(baseline, lambda t: None if t >= 7.0 else target, 8.0)
     goal = goal_from_target(target, PLANNER["goal_offset"])
-    d0 = np.linalg.norm(fk(START) - goal)
-    dist = np.linalg.norm(np.array([fk(q) for q in rows[:, 0]]) - goal, axis=1)
-    assert dist[ts < 3.9].min() < 1e-3 or d0 / PLANNER["baseline_gain"] > 3.9
-    # lost at 4 s: goal kept for lost_hold, then q̇_d = 0
-    assert np.any(rows[(ts > 4.0) & (ts < 4.0 + PLANNER["lost_hold"]), 1]) or dist[ts < 4].min() < 1e-3
-    assert not np.any(rows[ts > 4.0 + PLANNER["lost_hold"] + 2e-3, 1])
+    dist = np.linalg.norm(ARM.position(rows[:, 0]) - goal, axis=1)
+    # as written: constant speed λ, so within 1 mm at ‖e0‖/λ (5.9 s here)
+    arrive = np.linalg.norm(fk(START) - goal) / PLANNER["baseline_gain"]
+    assert ts[np.argmax(dist < 1e-3)] == pytest.approx(arrive, abs=0.05)   # observed 0.01 s early
+    # lost at 7 s: the goal is kept for lost_hold (the law chatters about it), then q̇_d = 0
+    assert np.any(rows[(ts > 7.0) & (ts < 7.0 + PLANNER["lost_hold"]), 1])
+    assert not np.any(rows[ts > 7.0 + PLANNER["lost_hold"] + T, 1])
+    assert [s.status for s in steps if s.t >= 7.0][:2] == ["lost-hold"] * 2
 
 
 def test_reference_cost_at_the_control_rate():
