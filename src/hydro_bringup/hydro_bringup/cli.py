@@ -144,7 +144,10 @@ def cmd_experiment(args) -> int:
             print(f"hydro experiment: {args.name} has no DDS transport (its runs are not controller-node "
                   "runs); run it without --transport", file=sys.stderr)
             return 2
-        from .transport import run_dds
+        if getattr(module, "TRANSPORT", None) == "pbvs":
+            from .pbvs_transport import run_pbvs_dds as run_dds
+        else:
+            from .transport import run_dds
         options["transport"] = run_dds
     if args.only:
         if "only" not in accepted:

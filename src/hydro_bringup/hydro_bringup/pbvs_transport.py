@@ -33,7 +33,8 @@ def pbvs_nodes(robot: str, config: str, motion: str, planner: str, initial, step
 
 
 def run_pbvs_dds(motion: str = "static", duration: float = 8.0, dt: float = 1e-3, planner: str = "bspline",
-                 config: str = "pbvs_arm5", log_dir=None, timeout: float = 600.0, step_timeout: float = 60.0) -> dict:
+                 config: str = "pbvs_arm5", log_dir=None, timeout: float = 600.0, step_timeout: float = 60.0,
+                 overrides: dict | None = None) -> dict:
     """The four processes for ``duration`` s; returns the arrays of run_closed_loop's log (the
     gripper and goal from the same models)."""
     import rclpy
@@ -45,12 +46,17 @@ def run_pbvs_dds(motion: str = "static", duration: float = 8.0, dt: float = 1e-3
     from hydro_common.node import make_executor
     from hydro_studies.pbvs_runs import Vision, start_pose
 
+    work = Path(log_dir) if log_dir else Path(tempfile.mkdtemp(prefix="hydro-pbvs-"))
+    work.mkdir(parents=True, exist_ok=True)
+    if overrides:          # a variant of the vision config, written where the nodes can read it
+        from hydro_dynamics.eye_in_hand import load_vision_config
+        variant = load_vision_config(config, overrides).model_dump()
+        config = str(work / "vision.yaml")
+        Path(config).write_text(yaml.safe_dump(variant, sort_keys=False))
     vision = Vision.build(config, motion)
     q0 = start_pose(vision)
     steps = int(round(duration / dt))
     n_act = len(vision.robot.joint_names)
-    work = Path(log_dir) if log_dir else Path(tempfile.mkdtemp(prefix="hydro-pbvs-"))
-    work.mkdir(parents=True, exist_ok=True)
     domain = private_domain()
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
     states, joints, commands, refs, estimates = {}, {}, {}, {}, {}
