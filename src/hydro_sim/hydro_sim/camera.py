@@ -106,6 +106,7 @@ class RgbdCamera:
             raise ModelError(f"camera.depth_range: need 0 ≤ near < far, got {list(self.options.depth_range)}")
         self._u = ((np.arange(self.width) - self.K[0, 2]) / self.K[0, 0]).astype(np.float32)
         self._v = ((np.arange(self.height) - self.K[1, 2]) / self.K[1, 1]).astype(np.float32)
+        self._below_near = float(np.nextafter(np.float32(self.near), np.float32(-1.0)))
         self.corners_3d = marker_corners(self.marker.size)
 
     # -- randomness -------------------------------------------------------------------------------
@@ -136,11 +137,10 @@ class RgbdCamera:
         base_T_camera = np.asarray(base_T_camera, dtype=float)
         base_T_marker = np.asarray(base_T_marker, dtype=float)
         depth, hit = self._floor_depth(base_T_camera, base_T_marker[2, 3])
-        grey = np.full((self.height, self.width), SKY, np.uint8)
-        grey[hit] = FLOOR
+        grey = np.full((self.height, self.width), FLOOR, np.uint8)
         camera_T_marker = np.linalg.solve(base_T_camera, base_T_marker)
         corners = self._draw_marker(grey, camera_T_marker)
-        if not hit.all():                  # the horizon is in view: no marker where no floor is
+        if hit is not None:                # the horizon is in view: sky, and no marker where no floor is
             grey[~hit] = SKY
         opts = self.options
         if opts.blur > 0.0:
@@ -152,20 +152,25 @@ class RgbdCamera:
         if opts.depth_noise > 0.0:
             self._seed(index, 2)
             noise = cv2.randn(np.empty(depth.shape, np.float32), 0.0, opts.depth_noise)
-            depth = np.where(depth > 0.0, np.maximum(depth + noise, np.float32(0.0)), np.float32(0.0))
+            cv2.add(depth, noise, dst=depth, mask=(depth > 0.0).view(np.uint8))   # valid pixels only
+            cv2.threshold(depth, 0.0, 0.0, cv2.THRESH_TOZERO, dst=depth)         # never negative
         rgb = cv2.cvtColor(grey, cv2.COLOR_GRAY2RGB)
         return Frame(index, rgb, depth, base_T_camera, camera_T_marker, corners)
 
-    def _floor_depth(self, base_T_camera, height: float) -> tuple[np.ndarray, np.ndarray]:
-        """(z-depth image float32 with 0 = no return, mask of pixels whose ray meets the floor ahead)."""
+    def _floor_depth(self, base_T_camera, height: float) -> tuple[np.ndarray, np.ndarray | None]:
+        """(z-depth image float32 with 0 = no return, mask of the pixels whose ray meets the floor
+        ahead, or None when all do). The inverse depth R₂·K⁻¹[u, v, 1]/(h − t_z) is linear in u and v
+        (an outer sum), its reciprocal and the range cut are OpenCV calls: ≈ 0.5 ms for 640×480."""
         R, t = base_T_camera[:3, :3], base_T_camera[:3, 3]
-        r2 = R[2].astype(np.float32)                 # base z of the ray K⁻¹[u, v, 1]
-        denom = np.add.outer(r2[1] * self._v, r2[0] * self._u + r2[2])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            lam = np.float32(height - t[2]) / denom
-        hit = lam > 0.0                              # NaN/inf-safe: False for 0/0, True for +inf
-        hit &= np.isfinite(lam)
-        depth = np.where(hit & (lam >= self.near) & (lam <= self.far), lam, np.float32(0.0)).astype(np.float32)
+        dz = height - t[2]
+        if dz == 0.0:                                 # the camera in the plane: no ray meets it ahead
+            return np.zeros((self.height, self.width), np.float32), np.zeros((self.height, self.width), bool)
+        r2 = (R[2] / dz).astype(np.float32)
+        inv = np.add.outer(r2[1] * self._v, r2[0] * self._u + r2[2])
+        depth = cv2.divide(1.0, inv)                  # +inf where inv = 0, negative behind the camera
+        cv2.threshold(depth, self.far, 0.0, cv2.THRESH_TOZERO_INV, dst=depth)    # > far (and inf) → 0
+        cv2.threshold(depth, self._below_near, 0.0, cv2.THRESH_TOZERO, dst=depth)  # < near (and < 0) → 0
+        hit = None if inv.min() > 0.0 else inv > 0.0
         return depth, hit
 
     def _draw_marker(self, grey: np.ndarray, camera_T_marker: np.ndarray) -> np.ndarray | None:
