@@ -45,7 +45,7 @@ marker:
 target:
   # wc1: eq. 49 as printed — the circle for t ≤ hold_time, then static_position. The printed rest
   #   point is not where the circle ends (c(10 s) = [0.15, 0.65, −0.70] m): the target JUMPS by
-  #   70.7 mm at t = 10 s, though the seed's text says the position stays continuous there.
+  #   70.7 mm at t = 10 s (the seed's text treats the switch as a velocity step only).
   # wc1_continuous: sine and cosine exchanged (x = 100 + 50 sin, y = 650 + 50 cos): the circle ends at
   #   [0.10, 0.70] and rests there — the reading under which the seed's text holds.
   # wc2: eq. 50, the circle for all t plus the noise n(t) on x and y; static: static_position.

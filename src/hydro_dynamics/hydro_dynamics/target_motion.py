@@ -8,9 +8,9 @@ simulation time t (s). The circle, with the config's defaults (the seed's number
 * ``wc1`` — eq. 49 as printed: c(t) for t ≤ hold_time (10 s: one turn), then ``static_position``
   [0.10, 0.70, −0.70] m. The printed rest point is not where the circle ends: c(10 s) =
   [0.15, 0.65, −0.70] m (cos 2π = 1, sin 2π = 0), so the target **jumps by 70.7 mm at t = 10 s**,
-  although the seed's text (§5.3) speaks of the target position "staying continuous" there and
-  blames only the change of velocity for the baseline's jerk. Kept as written: a jump is what tests
-  a planner hardest (the velocity-limited interpolation absorbs it; the baseline does not).
+  although the seed's discussion of its Fig. 16 explains the baseline's jerk there by the change of
+  velocity "even when target position stays continuous". Kept as written: a jump is what tests a
+  planner hardest (the velocity-limited interpolation absorbs it; the baseline does not).
 * ``wc1_continuous`` — the reading under which the text holds: the circle with sine and cosine
   exchanged, c(t) = centre + r·[sin(ωt), cos(ωt), 0], which passes through [0.10, 0.70] at t = 0
   and ends there at t = 10 s, then rests: continuous position, a velocity step at 10 s.
