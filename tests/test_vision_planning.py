@@ -218,23 +218,21 @@ def test_branch_is_chosen_by_the_joint_limits():
     assert np.allclose(ARM.solve(p, pitch=phi, q_ref=q_up).q, q_up, atol=1e-9)
 
 
-def reachable_cloud(phi, n1=181, n23=500):
-    """A dense sample of the reachable set at pitch φ (every joint inside its limits), by eq. 25."""
-    q1 = np.linspace(LOWER[0], UPPER[0], n1)
+def brute_distance(p, phi, n1=721, n23=600):
+    """Distance from p to a dense sample of the reachable set at pitch φ (every joint inside its
+    limits), by eq. 25: the arm-plane coordinates (r, z) of a (q2, q3) grid, q4 = φ − q2 − q3, swept
+    over a q1 grid (a point's distance to the plane of q1 = its in-plane and across-plane parts)."""
     q2, q3 = np.meshgrid(np.linspace(LOWER[1], UPPER[1], n23), np.linspace(LOWER[2], UPPER[2], n23))
     q4 = wrapped(phi - q2 - q3)
     keep = (q4 >= LOWER[3]) & (q4 <= UPPER[3])
-    plane = np.stack([np.zeros(keep.sum()), q2[keep], q3[keep], q4[keep]], axis=-1)
-    return q1, plane
-
-
-def brute_distance(p, phi):
-    q1, plane = reachable_cloud(phi)
+    q = np.stack([np.zeros(keep.sum()), q2[keep], q3[keep], q4[keep]], axis=-1)
+    r, z = eq25(q)[:, 1], eq25(q)[:, 2]                          # q1 = 0: y is the radial coordinate
     best = np.inf
-    for a in q1:
-        plane[:, 0] = a
-        best = min(best, float(np.min(np.linalg.norm(eq25(plane) - p, axis=1))))
-    return best
+    for a in np.linspace(LOWER[0], UPPER[0], n1):
+        radial = p[0] * math.sin(a) + p[1] * math.cos(a)
+        across = p[0] * math.cos(a) - p[1] * math.sin(a)
+        best = min(best, float(np.min((radial - r) ** 2 + (p[2] - z) ** 2)) + across**2)
+    return math.sqrt(best)
 
 
 @pytest.mark.parametrize("p, phi", [
@@ -253,9 +251,9 @@ def test_unreachable_points_are_clamped_to_the_nearest_reachable_point(p, phi):
     assert res.clamp_distance == pytest.approx(np.linalg.norm(p - res.point), abs=1e-12)
     assert abs(wrapped(res.q[1:].sum() - phi)) < 1e-9
     brute = brute_distance(p, phi)
-    # no sampled reachable point is nearer, and the sample (5 mrad in q2, q3; 29 mrad in q1) comes close
+    # no sampled reachable point is nearer, and the sample (4.5 mrad in q2, q3; 7 mrad in q1) comes close
     assert brute >= res.clamp_distance - 1e-9
-    assert brute <= res.clamp_distance + 2e-3                    # observed ≤ 0.17 mm
+    assert brute <= res.clamp_distance + 2e-4                    # observed ≤ 1.9e-5 m
     again = ARM.solve(res.point, pitch=phi, q_ref=res.q)          # the clamped point is reachable
     assert again.clamp_distance < 1e-9
 
@@ -556,6 +554,31 @@ def test_static_target_converges_within_1mm_and_comes_to_rest(degree):
     pose = ROBOT.ee_pose(rows[-1, 0])
     assert np.allclose(pose[:3, 2], [0, 0, -1], atol=1e-9)          # looking straight down at it
     assert all(s.ik.reachable for s in steps)
+
+
+def test_joint_speed_limit_and_the_camera_aimed_from_the_interpolated_point():
+    """Every 20 Hz joint step is within joint_speed_fraction × the velocity limit × T; with
+    ``aim: interp`` the gripper points at the target from every planned point (the camera keeps it
+    in view during the approach, §5.2) and ends straight above it, as with ``aim: goal``."""
+    target = np.array(CONFIG["target"]["static_position"])
+    planner = PbvsPlanner.from_config(dict(CONFIG, planner=dict(PLANNER, aim="interp")), START, 0.0)
+    ts, rows, steps = run(planner, lambda t: target, 8.0)
+    limit = PLANNER["joint_speed_fraction"] * np.array(ROBOT.description["kinematics"]["limits"]["velocity"][:4]) * T
+    qs = np.array([START] + [s.q for s in steps])
+    assert np.all(np.abs(np.diff(qs[:, :4], axis=0)) <= limit * (1 + 1e-12))
+    assert any(s.speed_scale < 1 for s in steps) and steps[-1].speed_scale == 1.0
+    aimed = 0
+    for s in steps:
+        if s.speed_scale == 1.0 and s.ik.reachable and np.linalg.norm(target - s.point) > 1e-6:
+            pose = ROBOT.ee_pose(s.q)
+            assert np.allclose(pose[:3, 3], s.point, atol=4e-15)     # observed 3e-16
+            radial = np.array([math.sin(s.q[0]), math.cos(s.q[0]), 0.0])
+            u = target - s.point
+            u_plane = (u @ radial) * radial + [0.0, 0.0, u[2]]       # its projection on the arm plane
+            assert np.allclose(pose[:3, 2], u_plane / np.linalg.norm(u_plane), atol=4e-15)  # observed 4e-16
+            aimed += 1
+    assert aimed > 30                                              # observed 49 of 161 frames
+    assert np.allclose(ROBOT.ee_pose(rows[-1, 0])[:3, 2], [0, 0, -1], atol=4e-15)   # observed 4e-16
 
 
 def planned_bounds(planner_steps, start, degree):
