@@ -22,6 +22,7 @@ from hydro_common.layout import HYDRAULICS
 from hydro_common.paths import read_description, robots_directory
 from hydro_control.base import GainError
 from hydro_control.registry import GAINS_FILES, read_gains_file
+from hydro_dynamics.eye_in_hand import load_vision_config
 from hydro_sim.hydraulics import HydraulicSystem
 from hydro_sim.plant import ActuatorBench, load_plant
 
@@ -51,14 +52,13 @@ def robot_yaml(tmp_path, name, change):
 
 # -- every shipped file ---------------------------------------------------------------------------------
 READERS = {"robots": lambda p: read_description(str(p)), "scenarios": load_scenario,
-           "controllers": read_gains_file}
+           "controllers": read_gains_file, "vision": load_vision_config}
 
 
 def test_every_config_family_has_a_reader_that_validates():
-    """A new folder of YAMLs under config/ must come with its schema (and a reader here). config/vision
-    (the PBVS camera, marker and planner) is left out until its reader lands with the PBVS work."""
+    """A new folder of YAMLs under config/ must come with its schema (and a reader here)."""
     families = {p.parent.name for p in CONFIG.rglob("*.yaml")}
-    assert families - {"vision"} == set(READERS), families
+    assert families == set(READERS), families
 
 
 @pytest.mark.parametrize("path", sorted(p for p in CONFIG.rglob("*.yaml") if p.parent.name in READERS),

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Regenerate docs/CONFIG.md — the reference of every key of every config YAML — from the schemas
-(hydro_common.descriptions, hydro_bringup.launcher.Scenario, the controllers' GAINS tables).
+(hydro_common.descriptions, hydro_dynamics.eye_in_hand.VisionConfig, hydro_bringup.launcher.Scenario,
+the controllers' GAINS tables).
 
 Usage: python tools/gen_config_docs.py [--check]
 --check exits 1 if the committed docs/CONFIG.md differs from what the schemas generate.
@@ -15,6 +16,7 @@ from hydro_common import descriptions as D  # noqa: E402
 from hydro_common.schema import reference_rows  # noqa: E402
 from hydro_bringup.launcher import Scenario  # noqa: E402
 from hydro_control import registry  # noqa: E402
+from hydro_dynamics.eye_in_hand import VisionConfig  # noqa: E402
 
 OUT = ROOT / "docs" / "CONFIG.md"
 HEADER = """# Configuration reference
@@ -93,6 +95,12 @@ def render() -> str:
                 "`hydro_sim.actuator`). `supply` is `type: constant` (the default) or `type: pump`; an actuator "
                 "is `type: cylinder` or `type: motor`.",
                 D.Hydraulics, "hydraulics."),
+        section("Vision — `config/vision/<robot>.yaml`",
+                "pbvs_arm5: the eye-in-hand RGB-D camera (seed 003 eq. 3–4), the ArUco marker, the target motion "
+                "(eq. 49–50) and the PBVS planner. Read by `hydro_dynamics.eye_in_hand.load_vision_config` "
+                "(hydro_sim.camera, camera_node, hydro_vision, the PBVS experiments); `planner` is a mapping "
+                "read by `hydro_vision.pbvs` (its keys are described in the file).",
+                VisionConfig),
         section("Scenarios — `config/scenarios/<name>.yaml`",
                 "Read by `hydro launch` (`hydro_bringup.launcher.load_scenario`) and `tools/gen_launch.py`.",
                 Scenario),

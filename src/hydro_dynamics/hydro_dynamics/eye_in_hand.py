@@ -77,7 +77,7 @@ class Target(Schema):
     circle_radius: Number = field(0.05, ge=0, unit="m", desc="radius of the circle")
     angular_rate: Number = field(0.2 * np.pi, unit="rad/s", desc="ω of the circle (0.2π: 10 s a turn)")
     hold_time: Number = field(10.0, ge=0, unit="s", desc="wc1: the circle until then, then static_position")
-    noise: Number = field(0.0, ge=0, unit="m", desc="wc2: bound of the positioning noise |n(t)|")
+    noise: Number = field(0.0, ge=0, unit="m", desc="wc2: bound of the positioning noise n(t), per axis")
     noise_period: Number = field(0.05, gt=0, unit="s", desc="wc2: the noise is a new sample every period")
     seed: int = field(0, desc="seed of wc2's noise")
 
