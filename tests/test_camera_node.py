@@ -1,6 +1,7 @@
 """camera_node over DDS as a separate process: joint_states stamped k·1 ms from this process give a
 frame every 50 steps stamped exactly with that state's stamp, equal to the in-process render of the
-same q; camera_info holds the config's K; camera/target the motion's position; bad parameters exit 2."""
+same q; camera_info holds the config's K; camera/target the motion's position; a dropped frame
+publishes nothing (the seeded pattern of hydro_sim.camera); bad parameters exit 2."""
 import time
 
 import numpy as np
@@ -89,3 +90,35 @@ def test_bad_parameters_exit_2(launch):
         node = launch("hydro_sim", "camera_node", *args)
         assert node.wait_exit(30) == 2, node.log()
         assert what in node.log(), node.log()
+
+
+def test_dropped_frames_publish_nothing_and_follow_the_seeded_pattern(launch, ros, tmp_path):
+    import yaml
+    from hydro_dynamics.eye_in_hand import vision_config_path
+    data = yaml.safe_load(vision_config_path("pbvs_arm5").read_text())
+    data["camera"].update(drop_probability=0.5, seed=11)
+    path = tmp_path / "drops.yaml"
+    path.write_text(yaml.safe_dump(data))
+    node, executor = ros
+    got = set()
+    node.create_subscription(Image, "camera/image_raw", lambda m: got.add(stamp_ns(m) // 50_000_000), QOS)
+    pub = node.create_publisher(JointState, "joint_states", QOS)
+    cam = launch("hydro_sim", "camera_node", "-p", f"config:={path}", "-p", "motion:=static")
+    assert spin_until(executor, lambda: pub.get_subscription_count() > 0
+                      and node.count_publishers("camera/image_raw") > 0, 30), cam.log()
+    time.sleep(0.5)
+    frames = 12
+    msg = JointState(name=NAMES)
+    for i in range(frames):
+        sec, nsec = divmod(i * 50_000_000, 1_000_000_000)               # only the frame steps 0, 50, …
+        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nsec
+        msg.position = q_of(50 * i).tolist()
+        pub.publish(msg)
+        executor.spin_once(timeout_sec=0.0)
+    cfg = load_vision_config(path)
+    reference = RgbdCamera(EyeInHand(cfg.camera, load_robot("pbvs_arm5")), cfg.marker)
+    kept = {i for i in range(frames) if not reference.dropped(i)}
+    assert 0 < len(kept) < frames                                    # the pattern has both
+    assert spin_until(executor, lambda: got == kept, 20), (sorted(got), sorted(kept), cam.log())
+    spin_until(executor, lambda: False, 1.0)                          # nothing else arrives
+    assert got == kept
