@@ -80,6 +80,15 @@ def node_command(node: dict, namespace: str | None, params_file: Path | None) ->
     return cmd
 
 
+def terminate_cleanly() -> None:
+    """SIGTERM (``timeout``, a CI runner) raises SystemExit in the main thread, so the ``finally``
+    blocks that stop the node processes run: they are in their own sessions and would otherwise be
+    left running. A no-op outside the main thread."""
+    import threading
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+
+
 class Process:
     def __init__(self, name, cmd, env, log_path, echo):
         self.name = name

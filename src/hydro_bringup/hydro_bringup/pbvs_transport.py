@@ -15,7 +15,7 @@ import yaml
 
 from hydro_common.layout import HYDRAULICS, REFERENCE, VALVE_COMMAND, VISION_TARGET
 
-from .launcher import Process, node_command
+from .launcher import Process, node_command, terminate_cleanly
 from .transport import TransportError, private_domain
 
 
@@ -94,6 +94,7 @@ def run_pbvs_dds(motion: str = "static", duration: float = 8.0, dt: float = 1e-3
     node.create_subscription(Float64MultiArray, "reference", on_reference, history)
     node.create_subscription(Float64MultiArray, "vision/target", on_estimate, history)
     procs: list[Process] = []
+    terminate_cleanly()
 
     def spin_until(predicate, seconds):
         end = time.monotonic() + seconds
@@ -138,8 +139,8 @@ def run_pbvs_dds(motion: str = "static", duration: float = 8.0, dt: float = 1e-3
     n_frame = vision.frame_period(dt)
     for k in range(steps):
         _, rows = states[k]
-        truth = vision.target.position(k * dt)
-        out["t"].append(k * dt), out["q"].append(joints[k]), out["q_d"].append(refs[k]), out["volts"].append(commands[k])
+        truth = vision.target.position(k / (1.0 / dt))
+        out["t"].append(k / (1.0 / dt)), out["q"].append(joints[k]), out["q_d"].append(refs[k]), out["volts"].append(commands[k])
         out["gripper"].append(vision.robot.ee_pose(joints[k])[:3, 3].copy())
         out["goal"].append(truth + offset), out["target"].append(truth)
         est = estimates.get(k) if k % n_frame == 0 else None

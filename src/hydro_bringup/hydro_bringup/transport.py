@@ -24,7 +24,7 @@ import yaml
 from hydro_common.layout import HYDRAULICS, REFERENCE, VALVE_COMMAND
 from hydro_control.runner import RunLog, RunSpec
 
-from .launcher import Process, node_command
+from .launcher import Process, node_command, terminate_cleanly
 
 _domains = itertools.count()
 
@@ -142,6 +142,7 @@ def run_dds(spec: RunSpec, plant=None, model=None, log_dir=None, timeout: float 
     node.create_subscription(Float64MultiArray, "valve_command", on_command, history)
     node.create_subscription(Float64MultiArray, "reference", on_reference, history)
     procs: list[Process] = []
+    terminate_cleanly()
 
     def spin_until(predicate, seconds):
         end = time.monotonic() + seconds

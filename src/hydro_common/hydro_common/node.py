@@ -81,6 +81,22 @@ def spin_node(node, loop=None, kind: str | None = None) -> int:
     return 0
 
 
+def use_dds_profile(name: str = "fastdds.xml") -> None:
+    """Before ``rclpy.init``: point Fast DDS at ``config/dds/<name>`` (a shorter reliable-writer
+    heartbeat, so a lost fragment of a camera image is resent in milliseconds, not 3 s) unless the
+    user has chosen a profile (FASTRTPS_DEFAULT_PROFILES_FILE) or another RMW."""
+    import os
+    if os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE") or os.environ.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp") != "rmw_fastrtps_cpp":
+        return
+    from .paths import config_directory
+    try:
+        path = config_directory() / "dds" / name
+    except FileNotFoundError:
+        return
+    if path.is_file():
+        os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(path)
+
+
 def run_node(factory, name: str, args=None, spin=None) -> int:
     """Build ``factory()`` and spin it (``spin(node)``, default :func:`spin_node`); return the exit code."""
     try:

@@ -36,7 +36,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64MultiArray
 
 from hydro_common.layout import CAMERA_TARGET
-from hydro_common.node import Health, array_message, as_float, declare, one_of, run_node
+from hydro_common.node import Health, array_message, as_float, declare, one_of, run_node, use_dds_profile
 from hydro_dynamics.eye_in_hand import EyeInHand, load_vision_config
 from hydro_dynamics.robot import load_robot
 from hydro_dynamics.target_motion import MOTIONS, make_target
@@ -188,6 +188,7 @@ class CameraNode(Node):
 
 
 def main(args=None):
+    use_dds_profile()                 # large images: a short heartbeat (config/dds/fastdds.xml)
     return run_node(CameraNode, "camera", args)
 
 

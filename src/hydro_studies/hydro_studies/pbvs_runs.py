@@ -97,11 +97,12 @@ def run_planner(planner: str = "bspline", motion: str = "wc1", duration: float =
     q0 = start_pose(vision)
     plan = PLANNERS[planner].from_config(vision.config.model_dump(), q0 + vision.offsets, 0.0, robot=vision.robot)
     steps = int(round(duration / dt))
+    rate = 1.0 / dt
     log = {k: [] for k in ("t", "q_d", "q", "gripper", "goal", "target", "estimate", "status", "believed")}
     q_true = q0.copy()
     wall = time.perf_counter()
     for k in range(steps + 1):
-        t = k * dt
+        t = k / rate                  # as the nodes stamp it: step / rate (k·dt differs in the last bit)
         ref = plan.reference(t)
         q_true = ref[0] - vision.offsets
         truth = vision.target.position(t)
@@ -140,12 +141,13 @@ def run_closed_loop(motion: str = "static", duration: float = 8.0, dt: float = 1
     q_first = plant.outputs().q.copy()
     plan = PLANNERS[planner].from_config(vision.config.model_dump(), q_first, 0.0, robot=vision.robot)
     steps = int(round(duration / dt))
+    rate = 1.0 / dt
     log = {k: [] for k in ("t", "q", "q_d", "volts", "gripper", "goal", "target", "estimate", "p_a", "p_b")}
     volts = np.zeros(len(plant.hyd.specs))
     wall = time.perf_counter()
     render_time = 0.0
     for k in range(steps):
-        t = k * dt
+        t = k / rate                  # as the nodes stamp it: step / rate (k·dt differs in the last bit)
         m = Measurement.from_plant(plant)
         ref = plan.reference(t)
         truth = vision.target.position(t)

@@ -33,7 +33,8 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64MultiArray
 
 from hydro_common.layout import REFERENCE, VISION_TARGET
-from hydro_common.node import Health, array_message, as_float, declare, one_of, output_qos, run_node, time_stamp
+from hydro_common.node import (Health, array_message, as_float, declare, one_of, output_qos, run_node, time_stamp,
+                               use_dds_profile)
 from hydro_dynamics.eye_in_hand import EyeInHand, load_vision_config
 from hydro_dynamics.robot import load_robot
 
@@ -80,6 +81,8 @@ class PbvsNode(Node):
         self.joints: dict[int, np.ndarray] = {}
         self.images: dict[int, dict] = {}
         self.waiting_since = None      # (frame step, wall time) the plant moved past a frame not yet seen
+        self._last_state = None        # the step of the newest joint state
+        self._sent: dict[int, np.ndarray] = {}   # the references of the last steps, by step
         self.health = Health(self, values=lambda: {"frames": self.frames, "marker lost": self.lost,
                                                    "frame ms (mean)": f"{1e3 * self.frame_time / max(self.frames, 1):.3f}"})
         self.frames = self.lost = 0
@@ -133,8 +136,11 @@ class PbvsNode(Node):
             self.get_logger().info(f"planning from step {step}")
         if self.mode == "realtime":
             self.publish_until(step + 1)
+        elif step == self._last_state and step <= self.last_step:
+            self.republish(step)   # the waiting plant re-sends its state: a late reader gets the reference again
         elif step > self.frame_step + self.every and self.waiting_since is None:
             self.waiting_since = (self.frame_step + self.every, time.monotonic())
+        self._last_state = step
         self._try_frame()
 
     def _on_image(self, msg: Image, kind: str):
@@ -197,22 +203,36 @@ class PbvsNode(Node):
         if step <= self.frame_step:
             self.waiting_since = None
         elif time.monotonic() - since > self.frame_timeout:
-            self._frame(step, None, None, None, lost_reason=f"no frame for step {step} within {self.frame_timeout:g} s")
+            pending = {k: sorted(v) for k, v in self.images.items()}
+            self._frame(step, None, None, None, lost_reason=f"no frame for step {step} within {self.frame_timeout:g} s "
+                        f"(images waiting: {pending}, joint states of frame steps: {sorted(self.joints)})")
+
+    def republish(self, step: int):
+        """The reference of ``step`` again, as sent (the baseline integrates forward: a past step
+        is not re-evaluated)."""
+        rows = self._sent.get(step)
+        if rows is not None:
+            self._msg = array_message(REFERENCE, rows, stamp=(step, step / self.rate), msg=self._msg)
+            self.pub.publish(self._msg)
 
     def publish_until(self, step: int):
         """The references of every step after the last one sent, up to ``step``."""
         for k in range(self.last_step + 1, step + 1):
             t = k / self.rate
             rows = self.plan.reference(t)
+            self._sent[k] = rows
             self._msg = array_message(REFERENCE, rows, stamp=(k, t), msg=self._msg)
             self.pub.publish(self._msg)
             self._js.header.stamp.sec, self._js.header.stamp.nanosec = time_stamp(t)
             self._js.position, self._js.velocity, self._js.effort = rows[0].tolist(), rows[1].tolist(), rows[2].tolist()
             self.pub_js.publish(self._js)
         self.last_step = max(self.last_step, step)
+        for k in [k for k in self._sent if k < self.last_step - 2 * self.every]:
+            del self._sent[k]
 
 
 def main(args=None):
+    use_dds_profile()                 # large images: a short heartbeat (config/dds/fastdds.xml)
     return run_node(PbvsNode, "pbvs", args)
 
 
