@@ -29,7 +29,9 @@ $(VENV)/.hydro-installed: $(VENV)/.deps-installed $(SOURCES)
 
 # The hdhsm7 plant and its valve signal in lockstep, recorded to a rosbag2 (MCAP) bag, then a results
 # table and plots; the closed loop (platform3: plant, trajectory, feedforward, computed-force
-# controller), recorded and reported with its tracking errors; and the seed-000 study.
+# controller), recorded and reported with its tracking errors; the seed-000 study; and seed 003's
+# visual servoing loop (plant, camera, PBVS, backstepping controller), recorded and reported, with
+# the pbvs-closed-loop experiment's table and plots.
 demo: venv
 	rm -rf $(OUT)/demo
 	$(VENV)/bin/hydro launch config/scenarios/hdhsm7_open_loop.yaml --record $(OUT)/demo/bag \
@@ -40,6 +42,11 @@ demo: venv
 	    --log-dir $(OUT)/closed_loop/logs --quiet
 	$(VENV)/bin/hydro report $(OUT)/closed_loop/bag --out $(OUT)/closed_loop
 	$(VENV)/bin/hydro-study hdhsm --out $(OUT)/hdhsm
+	rm -rf $(OUT)/pbvs
+	$(VENV)/bin/hydro launch config/scenarios/pbvs_arm5_closed_loop.yaml --record $(OUT)/pbvs/bag \
+	    --log-dir $(OUT)/pbvs/logs --quiet
+	$(VENV)/bin/hydro report $(OUT)/pbvs/bag --out $(OUT)/pbvs
+	$(VENV)/bin/hydro experiment pbvs-closed-loop --out $(OUT)/pbvs/experiment
 
 test: venv
 	$(PY) -m pytest -q tests

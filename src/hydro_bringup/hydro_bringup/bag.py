@@ -1,6 +1,7 @@
 """``hydro bag record | info | play`` — rosbag2 bags (MCAP by default, sqlite3) with ``rosbags``."""
 from __future__ import annotations
 
+import re
 import signal
 import sys
 import time
@@ -31,6 +32,11 @@ def cmd_record(args) -> int:
     stop = []
     signal.signal(signal.SIGTERM, lambda *a: stop.append(1))
     wanted = {node.resolve_topic_name(t) for t in args.topics}
+    try:
+        excluded = [re.compile(x) for x in getattr(args, "exclude_regex", [])]
+    except re.error as exc:
+        print(f"error: --exclude-regex: {exc}", file=sys.stderr)
+        return 2
     counts = {}
     subs, matched = {}, set()
     with Writer(out, version=9, storage_plugin=storage) as writer:
@@ -60,7 +66,9 @@ def cmd_record(args) -> int:
                     for name, types in node.get_topic_names_and_types():
                         if name in connections or not types or node.count_publishers(name) == 0:
                             continue           # (a topic with only subscribers has nothing to record)
-                        if args.all and name in ("/rosout", "/parameter_events"):
+                        if args.all and (name in ("/rosout", "/parameter_events")
+                                         or any(x.search(name) for x in excluded)):
+                            connections[name] = None
                             continue
                         if args.all or name in wanted:
                             subscribe(name, types[0])

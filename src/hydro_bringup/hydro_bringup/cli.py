@@ -67,6 +67,8 @@ def build_parser():
     p.add_argument("-o", "--output", required=True)
     p.add_argument("-a", "--all", action="store_true")
     p.add_argument("topics", nargs="*")
+    p.add_argument("-x", "--exclude-regex", action="append", default=[],
+                   help="with -a: leave out topics matching this regular expression (repeatable), as ros2 bag record -x")
     p.add_argument("-s", "--storage", choices=["mcap", "sqlite3"], default="mcap")
     p = bag.add_parser("info")
     p.add_argument("bag")

@@ -45,6 +45,7 @@ class Scenario(Schema):
     namespace: str = field(None, default_doc="none", desc="ROS namespace of every node")
     domain_id: int = field(None, ge=0, le=232, default_doc="private", desc="ROS_DOMAIN_ID (default: one private to the launch)")
     nodes: list[ScenarioNode] = field(min_length=1, desc="the node processes, started in this order")
+    record_exclude: list[str] = field([], desc="topic regexes `hydro launch --record` leaves out (e.g. camera images)")
 
 
 def load_scenario(path) -> dict:
@@ -183,7 +184,8 @@ def launch(scenario: dict, duration: float | None = None, record: str | None = N
     watcher.create_subscription(Clock, clock_topic, on_clock, 10)
     try:
         if record:
-            cmd = [sys.executable, "-m", "hydro_bringup.cli", "bag", "record", "-o", str(record), "-a"]
+            cmd = [sys.executable, "-m", "hydro_bringup.cli", "bag", "record", "-o", str(record), "-a",
+                   *[arg for x in scenario.get("record_exclude", []) for arg in ("-x", x)]]
             recorder = Process("record", cmd, env, logs / "record.log", echo)
         for node in scenario["nodes"]:
             params = node.get("parameters") or {}

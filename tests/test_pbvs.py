@@ -1,0 +1,64 @@
+"""Issue 12, the PBVS loop: camera → PBVS → backstepping controller → pbvs_arm5 plant, in process
+(hydro_studies.pbvs_runs) and as four node processes in lockstep (hydro_bringup.pbvs_transport),
+which must give the same log sample by sample — also when frames are dropped (the PBVS node's
+frame timeout then stands for the in-process "no frame"); and the seed's planner comparison."""
+import math
+
+import numpy as np
+import pytest
+
+from hydro_bringup.pbvs_transport import run_pbvs_dds
+from hydro_studies.pbvs_runs import jerk_by_differences, run_closed_loop, run_planner
+
+pytestmark = pytest.mark.timeout(600)
+KEYS = ("t", "q", "q_d", "volts", "p_a", "p_b", "estimate", "gripper", "goal", "distance")
+
+
+@pytest.mark.parametrize("drop", [0.0, 0.4])
+def test_dds_pbvs_loop_equals_the_in_process_loop(drop, tmp_path):
+    overrides = {"camera": {"drop_probability": drop, "seed": 5}} if drop else None
+    a = run_closed_loop("wc1_continuous", duration=0.4, overrides=overrides)
+    b = run_pbvs_dds("wc1_continuous", duration=0.4, overrides=overrides, log_dir=tmp_path, timeout=300)
+    for key in KEYS:
+        assert a[key].shape == b[key].shape, key
+        assert np.array_equal(a[key], b[key], equal_nan=True), (key, np.nanmax(np.abs(a[key] - b[key])))
+    frames = a["estimate"][::50]
+    lost = int(np.isnan(frames[:, 0]).sum())
+    if drop:
+        assert 1 <= lost < len(frames), lost              # some frames dropped (seeded), the loop went on
+        assert "marker lost" in (tmp_path / "pbvs.log").read_text()
+    else:
+        assert lost == 0
+    # the reference never jumps: per step, q_d moves by at most its velocity bound times dt
+    q_d = a["q_d"][:, 0, :]
+    assert np.max(np.abs(np.diff(q_d, axis=0))) < 2e-3          # rad per 1 ms step (observed 3e-4)
+
+
+def test_static_target_is_reached_within_a_millimetre():
+    """The seed's rig: a steady-state perturbation of about 1 mm; valves within ±10 V."""
+    log = run_closed_loop("static", duration=4.0)
+    t, d = log["t"], log["distance"]
+    assert d[0] > 0.15                                           # it starts 0.2 m away
+    last = t >= t[-1] - 1.0
+    assert np.mean(d[last]) < 1e-3 and np.ptp(d[last]) < 1e-3   # observed 0.06 mm, ripple 0.03 mm
+    assert np.max(np.abs(log["volts"])) < 10.0
+    # the estimate of the static target agrees with the truth (depth + pixel ray, eq. 5–7)
+    est = log["estimate"][~np.isnan(log["estimate"][:, 0])]
+    assert np.max(np.linalg.norm(est - log["target"][0], axis=1)) < 1e-3       # observed 0.02 mm
+
+
+def test_bspline_plan_is_smooth_where_the_baseline_is_not():
+    """Seed 003 §5.3 (working condition I, shortened, no calibration errors): both planners track the
+    circle and settle on the resting target, the B-spline plan's joint-1 jerk stays bounded while
+    the eq.-48 baseline's (velocity steps at every frame) is orders of magnitude larger."""
+    overrides = {"target": {"hold_time": 3.0}}
+    runs = {p: run_planner(p, "wc1_continuous", 6.0, calibration_error=False, overrides=overrides)
+            for p in ("bspline", "baseline")}
+    jerk = {}
+    for planner, run in runs.items():
+        t = run["t"]
+        assert np.mean(run["distance"][t >= 5.5]) < 1e-3, planner        # settled on the goal
+        j = np.abs(jerk_by_differences(run["q_d"][:, 0, 0], 1e-3)) * 180 / math.pi
+        jerk[planner] = np.nanmax(j[t >= 1.5])                               # after the approach
+    assert jerk["bspline"] < 2000                              # °/s³ (observed ≈ 1000: the stop at 3 s)
+    assert jerk["baseline"] > 100 * jerk["bspline"], jerk
