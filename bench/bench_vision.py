@@ -197,6 +197,57 @@ def bench_node(frames=100):
     print(f"| images received by the subscriber | {received[-1] if received else 0} of {frames} |")
 
 
+def bench_pbvs(frames=100):
+    """What pbvs_node does per frame, without the transport: the two Image messages decoded
+    (pbvs_node.image_array), detection + the depth/ray position (eq. 5–7), one planner update and
+    the N = 50 references up to the next frame written into Float64MultiArray messages."""
+    from sensor_msgs.msg import Image
+
+    from hydro_common.layout import REFERENCE
+    from hydro_common.node import array_message
+    from hydro_sim.camera_node import image_message
+    from hydro_vision.marker import base_T_target
+    from hydro_vision.pbvs import PbvsPlanner
+    from hydro_vision.pbvs_node import image_array
+
+    from hydro_studies.pbvs_runs import Vision, start_pose
+    q = start_pose(Vision.build("pbvs_arm5", "static"))      # the PBVS runs' start: the target in view
+    cam = camera()
+    est = MarkerEstimator(EYE.K, CFG.marker)
+    frame = cam.render(q, TARGET, 0)
+    rgb_msg, depth_msg = image_message(frame.rgb, "rgb8", Image()), image_message(frame.depth, "32FC1", Image())
+    plan = PbvsPlanner.from_config(CFG.model_dump(), q, 0.0, robot=ROBOT)
+    times, msg = [], None
+    for i in range(frames):
+        tic = time.perf_counter()
+        rgb, depth = image_array(rgb_msg, "rgb8", np.uint8, 3), image_array(depth_msg, "32FC1", np.float32, 1)
+        found = est.detect(rgb, depth)
+        p = base_T_target(EYE.base_T_camera(q), found.position)[:3, 3]
+        plan.update_target(i * 0.05, p)
+        for k in range(50):
+            t = i * 0.05 + (k + 1) * 1e-3
+            msg = array_message(REFERENCE, plan.reference(t), stamp=(i * 50 + k + 1, t), msg=msg)
+        times.append(time.perf_counter() - tic)
+    print("\n## pbvs_node per frame: image messages → detection → plan → the next 50 references (in process)\n")
+    print("| quantity | value |")
+    print("|---|---:|")
+    print(f"| per frame, median / max | {1e3 * np.median(times):.2f} / {1e3 * np.max(times):.2f} ms |")
+    print(f"| frames per second it can take | {1 / np.median(times):.0f} Hz (goal ≥ 100 Hz) |")
+
+
+def bench_closed_loop(duration=4.0):
+    """The whole in-process PBVS loop (hydro_studies.pbvs_runs.run_closed_loop): plant, camera,
+    detection, planner, backstepping controller — the real-time factor and the share of vision."""
+    from hydro_studies.pbvs_runs import run_closed_loop
+    run_closed_loop("static", duration=0.2)                   # kernels compiled, caches warm
+    log = run_closed_loop("static", duration=duration)
+    print(f"\n## The in-process PBVS closed loop ({duration:g} s, static target)\n")
+    print("| quantity | value |")
+    print("|---|---:|")
+    print(f"| real-time factor | {duration / log['wall_time']:.1f}× (goal ≥ 5×) |")
+    print(f"| camera + detection share | {100 * log['vision_time'] / log['wall_time']:.0f} % |")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--views", type=int, default=200)
@@ -205,6 +256,8 @@ def main():
     bench_loop()
     bench_detection(args.views)
     bench_node()
+    bench_pbvs()
+    bench_closed_loop()
 
 
 if __name__ == "__main__":
