@@ -224,6 +224,7 @@ class BacksteppingController(Controller):
         self.p_supply = float(hyd.supply.pressure)
         self.effort_limit = np.asarray(self.pin_model.effortLimit, dtype=float).copy()
         self.m_diag0 = np.diag(robot.mass_matrix(model.y[:robot.nq])).copy()   # M_jj at the start pose
+        self._lower = np.tri(robot.nq, k=-1, dtype=bool)
         self.spool_bandwidth = np.array([a.valve_omega if a.valve_order == 2 else 1.0 / a.valve_tau
                                          for a in hyd.params])
         super().__init__(model, gains, dt)
@@ -300,8 +301,8 @@ class BacksteppingController(Controller):
         qr_d = qd_d - self.k1 * z1
         qr_dd = qdd_d - self.k1 * z1d
         z2 = qd - qr_d
-        mass = pin.crba(m, d, q)
-        mass = np.triu(mass) + np.triu(mass, 1).T
+        mass = pin.crba(m, d, q).copy()
+        mass[self._lower] = mass.T[self._lower]          # CRBA fills the upper triangle
         cor = pin.computeCoriolisMatrix(m, d, q, qd)
         grav = pin.computeGeneralizedGravity(m, d, q)
         tau = mass @ qr_dd + cor @ qr_d + grav

@@ -94,16 +94,19 @@ class Robot:
 
     def mass_matrix(self, q) -> np.ndarray:
         m = pin.crba(self.model, self.data, np.asarray(q, dtype=float)).copy()
-        return np.triu(m) + np.triu(m, 1).T
+        return self._symmetric(m)
 
-    def inverse_mass_matrix(self, q) -> np.ndarray:
-        """M(q)⁻¹ directly (pinocchio.computeMinverse, an ABA-like O(n²) pass: no M, no inversion)."""
-        m = pin.computeMinverse(self.model, self.data, np.asarray(q, dtype=float)).copy()
+    def _symmetric(self, m):
+        """The upper triangle (what CRBA and computeMinverse fill) mirrored into the lower one."""
         lower = self._lower_mask
-        if lower is None or lower.shape != m.shape:   # only the upper triangle is filled
+        if lower is None or lower.shape != m.shape:
             lower = self._lower_mask = np.tri(m.shape[0], k=-1, dtype=bool)
         m[lower] = m.T[lower]
         return m
+
+    def inverse_mass_matrix(self, q) -> np.ndarray:
+        """M(q)⁻¹ directly (pinocchio.computeMinverse, an ABA-like O(n²) pass: no M, no inversion)."""
+        return self._symmetric(pin.computeMinverse(self.model, self.data, np.asarray(q, dtype=float)).copy())
 
     _lower_mask = None
 
