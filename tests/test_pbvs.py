@@ -62,3 +62,21 @@ def test_bspline_plan_is_smooth_where_the_baseline_is_not():
         jerk[planner] = np.nanmax(j[t >= 1.5])                               # after the approach
     assert jerk["bspline"] < 2000                              # °/s³ (observed ≈ 1000: the stop at 3 s)
     assert jerk["baseline"] > 100 * jerk["bspline"], jerk
+
+
+def test_the_planner_experiment_writes_its_metrics_table_and_plots(tmp_path):
+    """hydro experiment pbvs-wc1 --short: every (speed limit, motion, calibration, planner) run in
+    metrics.json with the issue's keys, the table and the seed's figures; the B-spline plan's jerk
+    below the baseline's in every condition."""
+    from hydro_studies.experiments import available
+    runs = available()["pbvs-wc1"].run(tmp_path, short=True)
+    assert len(runs) == 16
+    for r in runs:
+        assert {"planner", "max_jerk_deg_s3", "steady_error_mm", "dynamic_error_mm", "v_max"} <= r.keys()
+    for r in runs:
+        if r["planner"] == "bspline":
+            twin = next(b for b in runs if b["planner"] == "baseline" and
+                        all(b[k] == r[k] for k in ("v_max", "motion", "calibration_error")))
+            assert r["max_jerk_tracking_deg_s3"] < twin["max_jerk_tracking_deg_s3"], (r, twin)
+    assert (tmp_path / "table.md").is_file() and (tmp_path / "metrics.json").is_file()
+    assert len(list(tmp_path.glob("*.png"))) == 8
