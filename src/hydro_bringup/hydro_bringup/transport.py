@@ -94,13 +94,6 @@ def run_dds(spec: RunSpec, plant=None, model=None, log_dir=None, timeout: float 
     command prefix per node name that runs it elsewhere — ``{"plant": ["ip", "netns", "exec", "A"]}``
     (tests/test_two_hosts.py: plant and controller side in two network namespaces), or an ``ssh``
     command line; the prefix must keep the node's process id (exec) so that stopping it works."""
-    import rclpy
-    from rclpy.node import Node
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray
-
-    from hydro_common.node import make_executor
     from hydro_control.registry import controller_class
     from hydro_sim.plant import load_plant
 
@@ -109,79 +102,10 @@ def run_dds(spec: RunSpec, plant=None, model=None, log_dir=None, timeout: float 
     needs_ff = controller_class(spec.controller).needs_feedforward
     work = Path(log_dir) if log_dir else Path(tempfile.mkdtemp(prefix="hydro-dds-"))
     work.mkdir(parents=True, exist_ok=True)
-    domain = private_domain()
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
-    states, joints, commands, refs = {}, {}, {}, {}
-    volatile = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    history = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain)
-    node = Node("hydro_experiment_recorder", context=context, start_parameter_services=False)
-    executor = make_executor(context)
-    executor.add_node(node)
-    dt = spec.dt
-
-    def on_state(msg):
-        (step, t), values = HYDRAULICS.read(msg, n_act)
-        states[step] = (t, HYDRAULICS.rows_by_name(values))
-
-    def on_joints(msg):
-        step = int(round((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9) / dt))
-        joints[step] = (np.array(msg.position, dtype=float), np.array(msg.velocity, dtype=float))
-
-    def on_command(msg):
-        (step, _), volts = VALVE_COMMAND.read(msg, n_act)
-        commands[step] = volts
-
-    def on_reference(msg):
-        (step, _), rows = REFERENCE.read(msg, nq)
-        refs[step] = rows
-
-    node.create_subscription(Float64MultiArray, "hydraulics/state", on_state, volatile)
-    node.create_subscription(JointState, "joint_states", on_joints, volatile)
-    node.create_subscription(Float64MultiArray, "valve_command", on_command, history)
-    node.create_subscription(Float64MultiArray, "reference", on_reference, history)
-    procs: list[Process] = []
-    terminate_cleanly()
-
-    def spin_until(predicate, seconds):
-        end = time.monotonic() + seconds
-        while not predicate() and time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.02)
-        return predicate()
-
-    def logs():
-        return "\n".join(f"[{p.name}] {line}" for p in procs for line in p.lines[-10:])
-
-    try:
-        for i, desc in enumerate(scenario_nodes(spec, work, needs_ff, step_timeout)):
-            params = work / f"{desc['name']}.params.yaml"
-            params.write_text(yaml.safe_dump({"/**": {"ros__parameters": desc["parameters"]}}))
-            cmd = [*(hosts or {}).get(desc["name"], []), *node_command(desc, None, params)]
-            procs.append(Process(desc["name"], cmd, env, work / f"{desc['name']}.log", echo=False))
-            if i == 0 and not spin_until(lambda: 0 in states and 0 in joints, 120.0):
-                raise TransportError(f"the plant did not publish its first state within 120 s:\n{logs()}")
-        plant = procs[0].proc
-        if not spin_until(lambda: plant.poll() is not None, timeout):
-            raise TransportError(f"the run did not finish within {timeout:g} s "
-                                 f"({len(commands)} of {spec.steps} commands):\n{logs()}")
-        if plant.returncode != 0:
-            raise TransportError(f"the plant exited with code {plant.returncode}:\n{logs()}")
-        steps = range(spec.steps)
-        complete = lambda: all(k in states and k in joints and k in commands and k in refs for k in steps)  # noqa: E731
-        if not spin_until(complete, 10.0):
-            missing = {name: [k for k in steps if k not in buf][:5]
-                       for name, buf in (("hydraulics/state", states), ("joint_states", joints),
-                                         ("valve_command", commands), ("reference", refs))}
-            raise TransportError(f"samples missing (first five per topic): {missing}\n{logs()}")
-        if any("stepping with neutral valves" in line for line in procs[0].lines):
-            raise TransportError(f"the plant stepped without a command (lockstep timeout):\n{logs()}")
-    finally:
-        for proc in reversed(procs):
-            proc.stop()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
+    got = record_lockstep(scenario_nodes(spec, work, needs_ff, step_timeout), spec.steps, work, n_act, nq,
+                          spec.dt, timeout, hosts)
+    states, joints, commands, refs = got["states"], got["joints"], got["commands"], got["refs"]
+    steps = range(spec.steps)
     log = RunLog()
     for k in steps:
         t, rows = states[k]
@@ -195,3 +119,98 @@ def run_dds(spec: RunSpec, plant=None, model=None, log_dir=None, timeout: float 
 
 
 run_dds.name = "dds"
+
+
+def by_step(read) -> tuple[int, np.ndarray]:
+    """(step, values) of a stamped layout's read ((step, time), values)."""
+    (step, _), values = read
+    return step, values
+
+
+def record_lockstep(nodes: list[dict], steps: int, work: Path, n_act: int, nq: int, dt: float, timeout: float,
+                    hosts: dict[str, list[str]] | None = None, extra=()) -> dict:
+    """Start ``nodes`` (the plant first, with ``max_steps``) as processes in a private domain and
+    record the lockstep loop by step until the plant exits: ``states`` {k: (t, rows)}, ``joints``
+    {k: (q, q̇)}, ``commands`` {k: volts}, ``refs`` {k: rows}, each complete for every step (else a
+    TransportError naming what is missing), plus one dict per ``extra`` stream
+    (name, topic, read(msg) → (step, value)), transient-local like the computed streams. The node
+    processes are always stopped; SIGTERM stops them too."""
+    import rclpy
+    from rclpy.node import Node
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    from hydro_common.node import make_executor
+
+    domain = private_domain()
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
+    got = {"states": {}, "joints": {}, "commands": {}, "refs": {}, **{name: {} for name, _, _ in extra}}
+    volatile = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    history = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    node = Node("hydro_experiment_recorder", context=context, start_parameter_services=False)
+    executor = make_executor(context)
+    executor.add_node(node)
+
+    def on_state(msg):
+        (step, t), values = HYDRAULICS.read(msg, n_act)
+        got["states"][step] = (t, HYDRAULICS.rows_by_name(values))
+
+    def on_joints(msg):
+        step = int(round((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9) / dt))
+        got["joints"][step] = (np.array(msg.position, dtype=float), np.array(msg.velocity, dtype=float))
+
+    def keep(name, read):
+        def on_message(msg):
+            step, value = read(msg)
+            got[name][step] = value
+        return on_message
+
+    node.create_subscription(Float64MultiArray, "hydraulics/state", on_state, volatile)
+    node.create_subscription(JointState, "joint_states", on_joints, volatile)
+    streams = [("commands", "valve_command", lambda m: by_step(VALVE_COMMAND.read(m, n_act))),
+               ("refs", "reference", lambda m: by_step(REFERENCE.read(m, nq))), *extra]
+    for name, topic, read in streams:
+        node.create_subscription(Float64MultiArray, topic, keep(name, read), history)
+    procs: list[Process] = []
+    terminate_cleanly()
+
+    def spin_until(predicate, seconds):
+        end = time.monotonic() + seconds
+        while not predicate() and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.02)
+        return predicate()
+
+    def logs():
+        return "\n".join(f"[{p.name}] {line}" for p in procs for line in p.lines[-10:])
+
+    required = ("states", "joints", "commands", "refs")
+    try:
+        for i, desc in enumerate(nodes):
+            params = work / f"{desc['name']}.params.yaml"
+            params.write_text(yaml.safe_dump({"/**": {"ros__parameters": desc["parameters"]}}))
+            cmd = [*(hosts or {}).get(desc["name"], []), *node_command(desc, None, params)]
+            procs.append(Process(desc["name"], cmd, env, work / f"{desc['name']}.log", echo=False))
+            if i == 0 and not spin_until(lambda: 0 in got["states"] and 0 in got["joints"], 120.0):
+                raise TransportError(f"the plant did not publish its first state within 120 s:\n{logs()}")
+        plant = procs[0].proc
+        if not spin_until(lambda: plant.poll() is not None, timeout):
+            raise TransportError(f"the run did not finish within {timeout:g} s "
+                                 f"({len(got['commands'])} of {steps} commands):\n{logs()}")
+        if plant.returncode != 0:
+            raise TransportError(f"the plant exited with code {plant.returncode}:\n{logs()}")
+        complete = lambda: all(k in got[name] for name in required for k in range(steps))  # noqa: E731
+        if not spin_until(complete, 10.0):
+            missing = {name: [k for k in range(steps) if k not in got[name]][:5] for name in required}
+            raise TransportError(f"samples missing (first five per stream): {missing}\n{logs()}")
+        if any("stepping with neutral valves" in line for line in procs[0].lines):
+            raise TransportError(f"the plant stepped without a command (lockstep timeout):\n{logs()}")
+    finally:
+        for proc in reversed(procs):
+            proc.stop()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    return got

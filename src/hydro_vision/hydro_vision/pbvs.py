@@ -89,7 +89,27 @@ def _start_pose(robot, q_start) -> np.ndarray:
     return q
 
 
-class PbvsPlanner:
+class _Planner:
+    """What both planners share: built from the config, the goal they steer to, their gripper."""
+
+    @classmethod
+    def from_config(cls, config: Mapping, q_start, t_start: float = 0.0, robot=None, **kwargs):
+        """From the whole parsed config/vision/<robot>.yaml (its ``robot`` and ``planner``)."""
+        if robot is None:
+            from hydro_dynamics.robot import load_robot
+            robot = load_robot(config["robot"])
+        return cls(robot, config["planner"], q_start, t_start, **kwargs)
+
+    @property
+    def goal(self) -> np.ndarray | None:
+        return self._target.goal
+
+    def gripper(self, q) -> np.ndarray:
+        """Gripper-tip position (3,) of a joint vector (eq. 25)."""
+        return self.arm.point(q)
+
+
+class PbvsPlanner(_Planner):
     """Seed 003's PBVS planner: target → goal → interpolation → IK → B-spline (module docstring).
     ``planner`` is the ``planner`` section of config/vision/pbvs_arm5.yaml."""
 
@@ -112,21 +132,6 @@ class PbvsPlanner:
         self.spline.start(t_start, self._q)
         self.last_step: PlanStep | None = None
 
-    @classmethod
-    def from_config(cls, config: Mapping, q_start, t_start: float = 0.0, robot=None, **kwargs):
-        """From the whole parsed config/vision/<robot>.yaml (its ``robot`` and ``planner``)."""
-        if robot is None:
-            from hydro_dynamics.robot import load_robot
-            robot = load_robot(config["robot"])
-        return cls(robot, config["planner"], q_start, t_start, **kwargs)
-
-    @property
-    def goal(self) -> np.ndarray | None:
-        return self._target.goal
-
-    def gripper(self, q) -> np.ndarray:
-        """Gripper-tip position (3,) of a joint vector (eq. 25)."""
-        return self.arm.point(q)
 
     def update_target(self, t: float, p_target) -> PlanStep:
         """One vision frame at time t: the target position (3,) in the base frame, or None when the
@@ -160,7 +165,7 @@ class PbvsPlanner:
         return self.spline.sample_many(times)
 
 
-class BaselinePlanner:
+class BaselinePlanner(_Planner):
     """The eq.-48 interaction-matrix PBVS baseline (:mod:`hydro_vision.baseline`) with the interface
     of :class:`PbvsPlanner`: frames set the goal (held between frames), :meth:`reference` advances
     the Euler integration to t — call it at every control step, in increasing t. A lost marker keeps
@@ -180,19 +185,6 @@ class BaselinePlanner:
                                    float(planner["baseline_gain"]), law)
         self.last_step: PlanStep | None = None
 
-    @classmethod
-    def from_config(cls, config: Mapping, q_start, t_start: float = 0.0, robot=None, **kwargs):
-        if robot is None:
-            from hydro_dynamics.robot import load_robot
-            robot = load_robot(config["robot"])
-        return cls(robot, config["planner"], q_start, t_start, **kwargs)
-
-    @property
-    def goal(self) -> np.ndarray | None:
-        return self._target.goal
-
-    def gripper(self, q) -> np.ndarray:
-        return self.arm.point(q)
 
     def update_target(self, t: float, p_target) -> PlanStep:
         status = self._target.update(t, p_target)

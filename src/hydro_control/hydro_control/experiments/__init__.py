@@ -12,11 +12,12 @@ import pkgutil
 import sys
 
 
-def available() -> dict:
-    """NAME → module of every experiment in this package."""
+def available(package: str = __name__, path=None) -> dict:
+    """NAME → module of every experiment in ``package`` (default this one; hydro_studies.experiments
+    holds the ones that need vision too)."""
     found = {}
-    for info in pkgutil.iter_modules(__path__):
-        module = importlib.import_module(f"{__name__}.{info.name}")
+    for info in pkgutil.iter_modules(__path__ if path is None else path):
+        module = importlib.import_module(f"{package}.{info.name}")
         if hasattr(module, "NAME") and hasattr(module, "run"):
             found[module.NAME] = module
     return found
