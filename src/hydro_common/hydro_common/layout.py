@@ -123,6 +123,9 @@ HYDRAULICS = ArrayLayout("hydraulics/state", ("quantity", "actuator"), rows=(5,)
 VALVE_COMMAND = ArrayLayout("valve_command", ("actuator",), stamped=True)
 # the true target position (x, y, z m, base frame) of a camera frame, stamped with its plant step
 CAMERA_TARGET = ArrayLayout("camera/target", ("position",), stamped=True)
+# one per camera frame, dropped or not, stamped with its plant step: [frame index, images sent (1) or
+# dropped (0)] — what lets a lockstep reader tell a dropped frame from a late one without a timeout
+CAMERA_FRAME = ArrayLayout("camera/frame", ("frame",), stamped=True)
 # the PBVS node's estimate of it (x, y, z m, base frame), stamped with the frame's plant step
 VISION_TARGET = ArrayLayout("vision/target", ("position",), stamped=True)
 

@@ -11,7 +11,9 @@ with that state's header stamp (frame ``camera``):
 * ``camera/target`` (Float64MultiArray, hydro_common.layout.CAMERA_TARGET: the true target position
   in the base frame, stamped (k, t_k)), for logging.
 
-A dropped frame (``camera.drop_probability``) publishes nothing. A repeated state (the waiting
+Every frame is announced on ``camera/frame`` (CAMERA_FRAME: its index and 1 if its images were
+sent, 0 if it was dropped — ``camera.drop_probability`` — and nothing else was published), after its
+images, so a lockstep reader can tell a dropped frame from a late one. A repeated state (the waiting
 lockstep plant re-sends its state every 0.5 s) is answered again with the same frame, so a reader
 that matched late still gets it. States between frames cost only the read of their stamp (the
 raw message's first bytes; deserialised only on frame steps).
@@ -35,7 +37,7 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64MultiArray
 
-from hydro_common.layout import CAMERA_TARGET
+from hydro_common.layout import CAMERA_FRAME, CAMERA_TARGET
 from hydro_common.node import Health, array_message, as_float, declare, one_of, run_node, use_dds_profile
 from hydro_dynamics.eye_in_hand import EyeInHand, load_vision_config
 from hydro_dynamics.robot import load_robot
@@ -97,6 +99,8 @@ class CameraNode(Node):
         self.pub_depth = self.create_publisher(Image, "camera/depth/image_raw", images)
         self.pub_info = self.health.publisher(CameraInfo, "camera/camera_info", images)
         self.pub_target = self.health.publisher(Float64MultiArray, "camera/target", images)
+        self.pub_frame = self.health.publisher(Float64MultiArray, "camera/frame", images)
+        self._frame = None
         self.info = self._camera_info()
         self._rgb, self._depth, self._target = Image(), Image(), None
         self._last = None                                         # (step, frame or None) of the last render
@@ -156,6 +160,7 @@ class CameraNode(Node):
             self.render_time += time.perf_counter() - t0
         t1 = time.perf_counter()
         if frame is None:
+            self._announce(step, t, index, sent=False)
             return
         stamp = msg.header.stamp
         for m in (self._rgb, self._depth, self.info):
@@ -168,8 +173,14 @@ class CameraNode(Node):
         self.pub_info.publish(self.info)
         self._target = array_message(CAMERA_TARGET, target, stamp=(step, t), msg=self._target)
         self.pub_target.publish(self._target)
+        self._announce(step, t, index, sent=True)
         self.published += 1
         self.publish_time += time.perf_counter() - t1
+
+    def _announce(self, step: int, t: float, index: int, sent: bool) -> None:
+        """camera/frame: this frame's index and whether its images went out (after them)."""
+        self._frame = array_message(CAMERA_FRAME, [float(index), 1.0 if sent else 0.0], stamp=(step, t), msg=self._frame)
+        self.pub_frame.publish(self._frame)
 
     def _positions(self, msg: JointState) -> np.ndarray | None:
         """q in the model's joint order (by name when the message names its joints), or None."""

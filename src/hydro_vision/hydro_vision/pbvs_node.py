@@ -13,9 +13,10 @@ with the frame's step). Publishes ``reference`` (rows q_d … q⃛_d) and ``desi
 Lockstep: the first joint state (the plant's step 0, re-sent while the plant waits) makes the
 planner, starting at rest at that q, and the reference of that step is published; frame i (step iN)
 then gives the references of steps iN + 1 … (i + 1)N at once — the plan of t ∈ (iT, (i + 1)T] uses
-the frames up to i — so the controller never waits for a render except once per frame. A frame that
-has not come ``frame_timeout`` wall seconds after the plant has moved past its step (a dropped frame)
-is a lost marker for the planner. Realtime: each joint state k is answered with the reference of step
+the frames up to i — so the controller never waits for a render except once per frame. A frame the
+camera announces as dropped (``camera/frame``) is a lost marker for the planner, at once and the
+same whatever the machine's load; a frame neither seen nor announced ``frame_timeout`` wall seconds
+after the plant moved past its step (a camera that died) is one too, with a warning. Realtime: each joint state k is answered with the reference of step
 k + 1; frames update the plan when they come.
 
 Parameters (start only): ``config`` (config/vision name or YAML path), ``planner``, ``rate`` (the
@@ -32,7 +33,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64MultiArray
 
-from hydro_common.layout import REFERENCE, VISION_TARGET
+from hydro_common.layout import CAMERA_FRAME, REFERENCE, VISION_TARGET, LayoutError
 from hydro_common.node import (Health, array_message, as_float, declare, one_of, output_qos, run_node, time_stamp,
                                use_dds_profile)
 from hydro_dynamics.eye_in_hand import EyeInHand, load_vision_config
@@ -64,8 +65,8 @@ class PbvsNode(Node):
         self.rate = declare(self, "rate", 1000.0, "the plant's steps per second (start only)", check=as_float(0.0, 1e6))
         self.mode = declare(self, "mode", "lockstep", "lockstep | realtime (start only)",
                             check=one_of("lockstep", "realtime"))
-        self.frame_timeout = declare(self, "frame_timeout", 1.0, "wall s: a frame still missing after the plant "
-                                     "moved on is lost (lockstep; start only)", check=as_float(0.0))
+        self.frame_timeout = declare(self, "frame_timeout", 30.0, "wall s: a frame neither seen nor announced "
+                                     "after the plant moved on is lost (lockstep; start only)", check=as_float(0.0))
         self.config = load_vision_config(config)
         ratio = self.rate / self.config.camera.rate
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
@@ -95,6 +96,7 @@ class PbvsNode(Node):
         self.create_subscription(Image, "camera/image_raw", lambda m: self._on_image(m, "rgb"), images)
         self.create_subscription(Image, "camera/depth/image_raw", lambda m: self._on_image(m, "depth"), images)
         self.create_subscription(CameraInfo, "camera/camera_info", self._on_info, images)
+        self.create_subscription(Float64MultiArray, "camera/frame", self._on_frame_note, images)
         self.create_subscription(JointState, "joint_states", self._on_joints,
                                  QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
         if self.mode == "lockstep":
@@ -143,6 +145,16 @@ class PbvsNode(Node):
         self._last_state = step
         self._try_frame()
 
+    def _on_frame_note(self, msg: Float64MultiArray):
+        try:
+            (step, _), (_, sent) = CAMERA_FRAME.read(msg, 2)
+        except LayoutError as exc:
+            self.health.count("camera/frame rejected", str(exc))
+            return
+        if not sent and step > self.frame_step:
+            self.images.setdefault(step, {})["dropped"] = True
+            self._try_frame()
+
     def _on_image(self, msg: Image, kind: str):
         step = self._step_of(msg.header.stamp)
         if step is None:
@@ -163,7 +175,13 @@ class PbvsNode(Node):
             if step <= self.frame_step:
                 del self.images[step]                     # a repeated frame: already used
                 continue
-            if self.plan is None or "rgb" not in got or "depth" not in got or step not in self.joints:
+            if self.plan is None or step not in self.joints:
+                return
+            if got.get("dropped"):
+                del self.images[step]
+                self._frame(step, None, None, None, lost_reason=f"frame of step {step} dropped by the camera")
+                continue
+            if "rgb" not in got or "depth" not in got:
                 return
             del self.images[step]
             self._frame(step, got["rgb"], got["depth"], self.joints[step])
@@ -204,8 +222,9 @@ class PbvsNode(Node):
             self.waiting_since = None
         elif time.monotonic() - since > self.frame_timeout:
             pending = {k: sorted(v) for k, v in self.images.items()}
-            self._frame(step, None, None, None, lost_reason=f"no frame for step {step} within {self.frame_timeout:g} s "
-                        f"(images waiting: {pending}, joint states of frame steps: {sorted(self.joints)})")
+            self.get_logger().warning(f"no frame for step {step} within {self.frame_timeout:g} s (images waiting: "
+                                      f"{pending}): is the camera running?")
+            self._frame(step, None, None, None, lost_reason=f"no frame for step {step} within {self.frame_timeout:g} s")
 
     def republish(self, step: int):
         """The reference of ``step`` again, as sent (the baseline integrates forward: a past step
