@@ -80,3 +80,35 @@ def test_the_planner_experiment_writes_its_metrics_table_and_plots(tmp_path):
             assert r["max_jerk_tracking_deg_s3"] < twin["max_jerk_tracking_deg_s3"], (r, twin)
     assert (tmp_path / "table.md").is_file() and (tmp_path / "metrics.json").is_file()
     assert len(list(tmp_path.glob("*.png"))) == 8
+
+
+def test_realtime_pbvs_loop_approaches_the_target(launch, ros):
+    """Realtime (plant at 200 Hz on the wall clock, a frame every 10 steps): the PBVS node answers
+    each state with the next reference and the backstepping controller drives the gripper towards
+    its goal, 0.2 m away at the start."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+
+    from conftest import spin_until
+    from hydro_studies.pbvs_runs import Vision, start_pose
+
+    node, executor = ros
+    vision = Vision.build("pbvs_arm5", "static")
+    q0 = start_pose(vision)
+    goal = vision.target.position(0.0) + np.asarray(vision.config.planner["goal_offset"])
+    distances = []
+    node.create_subscription(JointState, "joint_states",
+                             lambda m: distances.append(np.linalg.norm(vision.robot.ee_pose(np.array(m.position))[:3, 3] - goal)),
+                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    common = ("-p", "mode:=realtime", "-p", "rate:=200.0")
+    plant = launch("hydro_sim", "plant_node", "-p", "robot:=pbvs_arm5", *common,
+                   "-p", f"initial_positions:={[float(x) for x in q0]}")
+    camera = launch("hydro_sim", "camera_node", "-p", "rate:=200.0", "-p", "motion:=static")
+    pbvs = launch("hydro_vision", "pbvs_node", *common)
+    ctrl = launch("hydro_control", "controller_node", "-p", "robot:=pbvs_arm5", "-p", "controller:=backstepping",
+                  *common, "-p", "max_input_age:=0.2")
+    logs = lambda: "".join(p.log()[-1500:] for p in (plant, camera, pbvs, ctrl))      # noqa: E731
+    assert np.linalg.norm(vision.robot.ee_pose(q0)[:3, 3] - goal) > 0.15      # where it starts
+    assert spin_until(executor, lambda: len(distances) > 50, 60), logs()
+    assert spin_until(executor, lambda: distances[-1] < 0.005, 60), (distances[-1], logs())  # within 5 mm
+    assert "Traceback" not in logs()
