@@ -243,7 +243,8 @@ def main() -> int:
     print(f"\n## Soak: pbvs_arm5 realtime plant (1 kHz), valve-signal commander killed and restarted twice, "
           f"flood at {args.rate:.0f}/s asked, {args.seconds:g} s, {os.cpu_count()} cores\n")
     print(f"flood sent {total} commands ({total / args.seconds:.0f}/s): {sent}; the plant rejected "
-          f"{last.get('valve_command rejected, valves to neutral', '?')} (its /diagnostics)")
+          f"{last.get('valve_command rejected, valves to neutral', '?')} and superseded "
+          f"{last.get('valve_command superseded', '?')} unread (its /diagnostics)")
     print(f"plant: overruns {last.get('overruns', '?')}, skipped steps {last.get('skipped steps', '?')}, "
           f"sim-vs-wall drift {last.get('sim-vs-wall drift ms', '?')} ms at the end")
     print(f"CPU (share of one core, from 10 s to the end): plant {100 * cpu['plant']:.0f} %, flooder "

@@ -106,7 +106,10 @@ def test_realtime_trajectory_started_late_follows_the_plant_clock(launch, ros):
     node.create_subscription(Float64MultiArray, "valve_command", lambda m: commands.append(VALVE_COMMAND.read(m)), QOS)
     common = ("-p", "robot:=pbvs_arm5", "-p", "mode:=realtime", "-p", "rate:=200.0")
     plant = launch("hydro_sim", "plant_node", *common)
-    ctrl = launch("hydro_control", "controller_node", *common, "-p", "controller:=pid_position")
+    # max_input_age 0.5 s: on a loaded machine the trajectory node may lag the plant by tens of
+    # milliseconds; what the test is about is the 2 s by which its own clock was off
+    ctrl = launch("hydro_control", "controller_node", *common, "-p", "controller:=pid_position",
+                  "-p", "max_input_age:=0.5")
     logs = lambda: plant.log()[-2000:] + ctrl.log()[-2000:]      # noqa: E731
     assert spin_until(executor, lambda: len(commands) >= 400, 60), logs()          # 2 s at 200 Hz
     traj = launch("hydro_control", "trajectory_node", *common, "-p", "trajectory:=sine", "-p", "amplitude:=[0.05]")
