@@ -81,7 +81,8 @@ EXTERNAL = {"numpy": "python3-numpy", "yaml": "python3-yaml", "scipy": "python3-
             "trajectory_msgs": "trajectory_msgs", "rcl_interfaces": "rcl_interfaces",
             "ament_index_python": "ament_index_python", "launch": "launch", "launch_ros": "launch_ros",
             "diagnostic_msgs": "diagnostic_msgs", "pydantic": "python3-pydantic",
-            "pydantic_core": "python3-pydantic", "cv2": "python3-opencv"}
+            "pydantic_core": "python3-pydantic", "cv2": "python3-opencv",
+            "yourdfpy": "python3-yourdfpy"}   # yourdfpy: tests only (an independent URDF parser)
 
 
 @pytest.mark.parametrize("package", PACKAGES)
