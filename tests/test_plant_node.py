@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
 from hydro_common.layout import HYDRAULICS
 from hydro_common.paths import robots_directory
@@ -166,3 +166,32 @@ def test_bad_hydraulics_key_is_named(launch, tmp_path):
     plant = launch("hydro_sim", "plant_node", "-p", f"robot:={path}")
     assert plant.wait_exit(30) == 2
     assert f"{path}: hydraulics.actuators.cylinder: missing key 'stroke'" in plant.log()
+
+
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def test_robot_description_reaches_a_late_subscriber(launch, ros):
+    """robot_description is latched (transient local): a subscriber created after the plant published
+    it still receives the URDF file's exact text, once."""
+    node, executor = ros
+    plant = launch("hydro_sim", "plant_node", "-p", "robot:=pbvs_arm5")
+    plant.wait_for_output(lambda text: "RK4 sub-steps" in text, 30, "the start line")
+    received = []
+    node.create_subscription(String, "robot_description", lambda msg: received.append(msg.data), LATCHED)
+    assert spin_until(executor, lambda: received, 30), plant.log()
+    spin_until(executor, lambda: len(received) > 1, 0.5)
+    assert received == [(robots_directory() / "pbvs_arm5.urdf").read_text()]
+    assert "<visual>" in received[0]
+    plant.stop()
+
+
+def test_no_robot_description_without_a_urdf(launch, ros):
+    node, executor = ros
+    plant = launch("hydro_sim", "plant_node", "-p", "robot:=platform3")
+    plant.wait_for_output(lambda text: "no URDF, robot_description not published" in text, 30, "the no-URDF line")
+    received = []
+    node.create_subscription(String, "robot_description", lambda msg: received.append(msg.data), LATCHED)
+    spin_until(executor, lambda: received, 2.0)
+    assert received == [] and node.count_publishers("robot_description") == 0
+    plant.stop()

@@ -2,7 +2,9 @@
 
 Publishes ``joint_states`` (q, q̇, actuator effort at the joint), ``hydraulics/state`` (stamped,
 rows p_A, p_B, spool, length, velocity × actuators) and, in lockstep, ``clock``; subscribes
-``valve_command`` (stamped volts × actuators).
+``valve_command`` (stamped volts × actuators). Publishes once, at start, the robot's URDF on
+``robot_description`` (std_msgs/String, reliable, transient local, depth 1, as robot_state_publisher
+does: a late subscriber still gets it); a plant without a URDF (platform, bench) publishes none.
 
 Parameters: ``robot``, ``rate`` (Hz, default 1000), ``mode`` (``lockstep`` | ``realtime``),
 ``initial_positions`` (one per joint; empty = model default), ``watchdog`` (s, default 0.05),
@@ -28,10 +30,10 @@ import rclpy.executors
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, String
 
 from hydro_common.layout import HYDRAULICS, VALVE_COMMAND, LayoutError
 from hydro_common.node import (Health, Inbox, PolledSubscription, array_message, as_float, as_floats, as_int, declare, one_of, spin_node,
@@ -100,11 +102,23 @@ class PlantNode(Node):
         else:
             self.commands = Inbox(self, Float64MultiArray, "valve_command", reliable, maxlen=256)
         self.superseded = 0                # realtime: commands replaced by a newer one before a step
+        self.pub_description = self._publish_description(robot)
         self.get_logger().info(
             f"{robot}: {self.n} actuators, {rate:g} Hz, {self.mode}, {self.plant.substeps} RK4 sub-steps")
         self.overruns = 0                  # realtime: steps taken later than one period after their deadline
         self.skipped = 0                   # realtime: steps dropped beyond the catch-up bound (sim time lags)
         self.drift = 0.0                   # realtime: wall time − simulation time at the last step, s
+
+    def _publish_description(self, robot):
+        """Latch the robot's URDF text on ``robot_description`` (None without a URDF)."""
+        urdf = getattr(getattr(self.plant, "robot", None), "urdf_path", None)
+        if urdf is None:
+            self.get_logger().info(f"{robot}: no URDF, robot_description not published")
+            return None
+        pub = self.create_publisher(String, "robot_description", QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        pub.publish(String(data=urdf.read_text()))
+        return pub
 
     def destroy_node(self):
         if isinstance(self.commands, PolledSubscription):
