@@ -196,7 +196,8 @@ def test_launch_files_refer_to_existing_executables_and_match_the_scenarios():
     entry_points = {setup.parent.name: {ep.name for ep in metadata.distribution(setup.parent.name).entry_points
                                         if ep.group == "console_scripts"}
                     for setup in (REPO / "src").glob("*/setup.py")}
-    launch_files = sorted((REPO / "src/hydro_bringup/launch").glob("*.launch.py"))
+    launch_files = sorted(p for p in (REPO / "src/hydro_bringup/launch").glob("*.launch.py")
+                          if "by tools/gen_launch.py" in p.read_text())     # not the hand-written view.launch.py
     assert len(launch_files) == len(list((REPO / "config/scenarios").glob("*.yaml"))) >= 2
     for path in launch_files:
         tree = ast.parse(path.read_text())
