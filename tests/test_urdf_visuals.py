@@ -13,7 +13,6 @@ import yourdfpy
 ROOT = Path(__file__).resolve().parents[1]
 URDFS = sorted((ROOT / "config" / "robots").glob("*.urdf"))
 BEFORE_VISUALS = "b6ee0b6"        # the last commit whose URDFs had no <visual>/<collision>
-STEEL = 7850.0                    # kg/m³: the density the generator sizes mass-only links with
 
 
 def _strip(text: str) -> str:
@@ -137,20 +136,17 @@ def test_urdf_parses_with_yourdfpy_and_matches_pinocchio(path):
 
 
 @pytest.mark.parametrize("path", URDFS, ids=lambda p: p.stem)
-def test_visual_shapes_carry_the_links_mass_and_inertia(path):
-    """A primitive from the YAML has the link's inertia about the link's centre of mass (same solid:
-    the visual is where the inertia says); a mass-sized shape has the link's mass in steel."""
+def test_visual_shapes_are_the_links_solids(path):
+    """Every visual, a YAML primitive or the equivalent box of a tensor given as numbers, is a solid of
+    the link's mass with the link's inertia about the link's centre of mass (it is where the mass is)."""
     for link in _load(path).robot.links:
         if not link.visuals:
             continue
         visual, inertial = link.visuals[0], link.inertial
-        kind, volume, moments = _geometry(visual.geometry)
-        if visual.material.name == "link":
-            np.testing.assert_allclose(visual.origin[:3, 3], inertial.origin[:3, 3], atol=1e-15)
-            rot = visual.origin[:3, :3]
-            inertia = inertial.mass * rot @ np.diag(moments.sum() - moments) @ rot.T   # I = tr(S)·1 − S
-            in_link = inertial.origin[:3, :3] @ inertial.inertia @ inertial.origin[:3, :3].T
-            np.testing.assert_allclose(inertia, in_link, rtol=1e-9, atol=1e-12 * np.abs(in_link).max())
-        else:
-            assert visual.material.name in ("link_estimated", "payload")
-            assert inertial.mass == pytest.approx(STEEL * volume, rel=1e-12)
+        assert visual.material.name in ("link", "link_equivalent", "payload")
+        _, _, moments = _geometry(visual.geometry)
+        np.testing.assert_allclose(visual.origin[:3, 3], inertial.origin[:3, 3], atol=1e-15)
+        rot = visual.origin[:3, :3]
+        inertia = inertial.mass * rot @ np.diag(moments.sum() - moments) @ rot.T   # I = tr(S)·1 − S
+        in_link = inertial.origin[:3, :3] @ inertial.inertia @ inertial.origin[:3, :3].T
+        np.testing.assert_allclose(inertia, in_link, rtol=0, atol=1e-7 * np.abs(in_link).max())

@@ -4,7 +4,7 @@
   <material name="link">
     <color rgba="0.95 0.6 0.1 1.0" />
   </material>
-  <material name="link_estimated">
+  <material name="link_equivalent">
     <color rgba="0.6 0.6 0.65 1.0" />
   </material>
   <material name="payload">
@@ -25,16 +25,16 @@
       <inertia ixx="81.970012" ixy="0.16872099999999998" ixz="0.136758" iyy="154.601128" iyz="17.265718" izz="137.85885299999998" />
     </inertial>
     <visual>
-      <origin xyz="0.0 0.35 0.15" rpy="0.0 1.1659045405098132 1.5707963267948966" />
+      <origin xyz="0.0 0.3 0.0" rpy="2.130471523 0.001866368 -0.001879298" />
       <geometry>
-        <cylinder radius="0.2826043655888811" length="0.7615773105863908" />
+        <box size="0.917586211 0.693818609 0.417577843" />
       </geometry>
-      <material name="link_estimated" />
+      <material name="link_equivalent" />
     </visual>
     <collision>
-      <origin xyz="0.0 0.35 0.15" rpy="0.0 1.1659045405098132 1.5707963267948966" />
+      <origin xyz="0.0 0.3 0.0" rpy="2.130471523 0.001866368 -0.001879298" />
       <geometry>
-        <cylinder radius="0.2826043655888811" length="0.7615773105863908" />
+        <box size="0.917586211 0.693818609 0.417577843" />
       </geometry>
     </collision>
   </link>
@@ -52,16 +52,16 @@
       <inertia ixx="383.999575" ixy="-0.551264" ixz="-1.118399" iyy="372.73006" iyz="-17.862267" izz="22.648" />
     </inertial>
     <visual>
-      <origin xyz="0.0 0.0 1.5000000000000002" rpy="0.0 0.0 0.0" />
+      <origin xyz="0.0 0.0 1.5" rpy="-1.556269067 -1.519846775 1.508695889" />
       <geometry>
-        <cylinder radius="0.08220809985144113" length="3.0000000000000004" />
+        <box size="2.971680187 0.621093134 0.368635057" />
       </geometry>
-      <material name="link_estimated" />
+      <material name="link_equivalent" />
     </visual>
     <collision>
-      <origin xyz="0.0 0.0 1.5000000000000002" rpy="0.0 0.0 0.0" />
+      <origin xyz="0.0 0.0 1.5" rpy="-1.556269067 -1.519846775 1.508695889" />
       <geometry>
-        <cylinder radius="0.08220809985144113" length="3.0000000000000004" />
+        <box size="2.971680187 0.621093134 0.368635057" />
       </geometry>
     </collision>
   </link>
@@ -79,16 +79,16 @@
       <inertia ixx="554.494053" ixy="0.013644" ixz="-0.37068799999999996" iyy="546.5553259999999" iyz="8.958200999999999" izz="32.952866" />
     </inertial>
     <visual>
-      <origin xyz="0.0 0.0 1.8" rpy="0.0 0.0 0.0" />
+      <origin xyz="0.0 0.0 1.8" rpy="1.530971401 -1.553347005 -1.530042738" />
       <geometry>
-        <cylinder radius="0.075045384497119" length="3.6" />
+        <box size="3.580630293 0.697818359 0.547871501" />
       </geometry>
-      <material name="link_estimated" />
+      <material name="link_equivalent" />
     </visual>
     <collision>
-      <origin xyz="0.0 0.0 1.8" rpy="0.0 0.0 0.0" />
+      <origin xyz="0.0 0.0 1.8" rpy="1.530971401 -1.553347005 -1.530042738" />
       <geometry>
-        <cylinder radius="0.075045384497119" length="3.6" />
+        <box size="3.580630293 0.697818359 0.547871501" />
       </geometry>
     </collision>
   </link>
@@ -106,16 +106,16 @@
       <inertia ixx="1.114339" ixy="2.7e-06" ixz="1.148e-05" iyy="1.9760529999999998" iyz="-0.032846" izz="0.9920939999999999" />
     </inertial>
     <visual>
-      <origin xyz="0.0 0.0 0.20000000000000004" rpy="0.0 0.0 0.0" />
+      <origin xyz="0.0 0.0 0.2" rpy="3.138778296 -1.537464187 1.573609563" />
       <geometry>
-        <cylinder radius="0.0900544613965428" length="0.4000000000000001" />
+        <box size="0.396908849 0.372874778 0.098052107" />
       </geometry>
-      <material name="link_estimated" />
+      <material name="link_equivalent" />
     </visual>
     <collision>
-      <origin xyz="0.0 0.0 0.20000000000000004" rpy="0.0 0.0 0.0" />
+      <origin xyz="0.0 0.0 0.2" rpy="3.138778296 -1.537464187 1.573609563" />
       <geometry>
-        <cylinder radius="0.0900544613965428" length="0.4000000000000001" />
+        <box size="0.396908849 0.372874778 0.098052107" />
       </geometry>
     </collision>
   </link>
@@ -133,16 +133,16 @@
       <inertia ixx="12.277441999999999" ixy="0.0005459999999999999" ixz="-7.218e-05" iyy="12.004158" iyz="0.30438" izz="6.194997" />
     </inertial>
     <visual>
-      <origin xyz="0.0 0.0 0.425" rpy="0.0 0.0 0.0" />
+      <origin xyz="0.0 0.0 0.42" rpy="1.572584562 -1.518590317 -1.570480283" />
       <geometry>
-        <cylinder radius="0.08459143687065747" length="0.85" />
+        <box size="0.85131458 0.507404117 0.486691307" />
       </geometry>
-      <material name="link_estimated" />
+      <material name="link_equivalent" />
     </visual>
     <collision>
-      <origin xyz="0.0 0.0 0.425" rpy="0.0 0.0 0.0" />
+      <origin xyz="0.0 0.0 0.42" rpy="1.572584562 -1.518590317 -1.570480283" />
       <geometry>
-        <cylinder radius="0.08459143687065747" length="0.85" />
+        <box size="0.85131458 0.507404117 0.486691307" />
       </geometry>
     </collision>
   </link>
@@ -160,16 +160,16 @@
       <inertia ixx="20.724023" ixy="0.039268" ixz="0.26747299999999996" iyy="23.23009" iyz="-2.0668219999999997" izz="7.062285999999999" />
     </inertial>
     <visual>
-      <origin xyz="0.0 0.0 0.5" rpy="0.0 0.0 0.0" />
+      <origin xyz="0.0 0.0 0.5" rpy="2.986562591 -1.444147716 1.725024162" />
       <geometry>
-        <cylinder radius="0.09005446139654281" length="1.0" />
+        <box size="1.059561899 0.535477862 0.347971279" />
       </geometry>
-      <material name="link_estimated" />
+      <material name="link_equivalent" />
     </visual>
     <collision>
-      <origin xyz="0.0 0.0 0.5" rpy="0.0 0.0 0.0" />
+      <origin xyz="0.0 0.0 0.5" rpy="2.986562591 -1.444147716 1.725024162" />
       <geometry>
-        <cylinder radius="0.09005446139654281" length="1.0" />
+        <box size="1.059561899 0.535477862 0.347971279" />
       </geometry>
     </collision>
   </link>
@@ -187,16 +187,16 @@
       <inertia ixx="6.734113" ixy="-0.0025109999999999998" ixz="0.001271" iyy="47.845059" iyz="-0.416182" izz="43.595194" />
     </inertial>
     <visual>
-      <origin xyz="0.0 0.0 0.3" rpy="0.0 0.0 0.0" />
+      <origin xyz="0.0 0.0 0.25" rpy="1.474092142 3.3795e-05 6.0737e-05" />
       <geometry>
-        <cylinder radius="0.12998241882255188" length="0.6" />
+        <box size="1.425814634 0.515318687 0.240175073" />
       </geometry>
-      <material name="link_estimated" />
+      <material name="link_equivalent" />
     </visual>
     <collision>
-      <origin xyz="0.0 0.0 0.3" rpy="0.0 0.0 0.0" />
+      <origin xyz="0.0 0.0 0.25" rpy="1.474092142 3.3795e-05 6.0737e-05" />
       <geometry>
-        <cylinder radius="0.12998241882255188" length="0.6" />
+        <box size="1.425814634 0.515318687 0.240175073" />
       </geometry>
     </collision>
   </link>
@@ -209,14 +209,14 @@
     <visual>
       <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0" />
       <geometry>
-        <sphere radius="0.4501815196844866" />
+        <box size="0.780035099 0.700031499 0.700031499" />
       </geometry>
       <material name="payload" />
     </visual>
     <collision>
       <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0" />
       <geometry>
-        <sphere radius="0.4501815196844866" />
+        <box size="0.780035099 0.700031499 0.700031499" />
       </geometry>
     </collision>
   </link>

@@ -4,7 +4,7 @@
   <material name="link">
     <color rgba="0.95 0.6 0.1 1.0" />
   </material>
-  <material name="link_estimated">
+  <material name="link_equivalent">
     <color rgba="0.6 0.6 0.65 1.0" />
   </material>
   <material name="payload">

@@ -4,7 +4,7 @@
   <material name="link">
     <color rgba="0.95 0.6 0.1 1.0" />
   </material>
-  <material name="link_estimated">
+  <material name="link_equivalent">
     <color rgba="0.6 0.6 0.65 1.0" />
   </material>
   <material name="payload">
@@ -25,16 +25,16 @@
       <inertia ixx="0.014972358333333331" ixy="0.0" ixz="0.0" iyy="0.01040625" iyz="0.0" izz="0.014972358333333331" />
     </inertial>
     <visual>
-      <origin xyz="0.0 0.0 0.06359000000000001" rpy="0.0 0.0 0.0" />
+      <origin xyz="0.0 -0.0019300000000000016 0.06359000000000001" rpy="1.570796327 0.0 0.0" />
       <geometry>
-        <cylinder radius="0.03434643666078641" length="0.12718000000000002" />
+        <box size="0.129903811 0.178 0.129903811" />
       </geometry>
-      <material name="link_estimated" />
+      <material name="link_equivalent" />
     </visual>
     <collision>
-      <origin xyz="0.0 0.0 0.06359000000000001" rpy="0.0 0.0 0.0" />
+      <origin xyz="0.0 -0.0019300000000000016 0.06359000000000001" rpy="1.570796327 0.0 0.0" />
       <geometry>
-        <cylinder radius="0.03434643666078641" length="0.12718000000000002" />
+        <box size="0.129903811 0.178 0.129903811" />
       </geometry>
     </collision>
   </link>
@@ -52,16 +52,16 @@
       <inertia ixx="0.0151074" ixy="0.0" ixz="0.0" iyy="0.13388583541666665" iyz="0.0" izz="0.13388583541666665" />
     </inertial>
     <visual>
-      <origin xyz="-0.2125 0.0 0.0" rpy="0.0 -1.5707963267948966 0.0" />
+      <origin xyz="-0.2125 0.0 0.11336" rpy="0.0 0.0 0.0" />
       <geometry>
-        <cylinder radius="0.02829791135593662" length="0.425" />
+        <box size="0.425 0.103923048 0.103923048" />
       </geometry>
-      <material name="link_estimated" />
+      <material name="link_equivalent" />
     </visual>
     <collision>
-      <origin xyz="-0.2125 0.0 0.0" rpy="0.0 -1.5707963267948966 0.0" />
+      <origin xyz="-0.2125 0.0 0.11336" rpy="0.0 0.0 0.0" />
       <geometry>
-        <cylinder radius="0.02829791135593662" length="0.425" />
+        <box size="0.425 0.103923048 0.103923048" />
       </geometry>
     </collision>
   </link>
@@ -79,16 +79,16 @@
       <inertia ixx="0.004095" ixy="0.0" ixz="0.0" iyy="0.031216803515624995" iyz="0.0" izz="0.031216803515624995" />
     </inertial>
     <visual>
-      <origin xyz="-0.24200000000000005 0.0 0.0" rpy="0.0 -1.5707963267948966 0.0" />
+      <origin xyz="-0.24200000000000002 0.0 0.0265" rpy="0.0 0.0 0.0" />
       <geometry>
-        <cylinder radius="0.013971579779503831" length="0.4840000000000001" />
+        <box size="0.387592792 0.102689164 0.102689164" />
       </geometry>
-      <material name="link_estimated" />
+      <material name="link_equivalent" />
     </visual>
     <collision>
-      <origin xyz="-0.24200000000000005 0.0 0.0" rpy="0.0 -1.5707963267948966 0.0" />
+      <origin xyz="-0.24200000000000002 0.0 0.0265" rpy="0.0 0.0 0.0" />
       <geometry>
-        <cylinder radius="0.013971579779503831" length="0.4840000000000001" />
+        <box size="0.387592792 0.102689164 0.102689164" />
       </geometry>
     </collision>
   </link>
@@ -106,16 +106,16 @@
       <inertia ixx="0.002013889583333333" ixy="0.0" ixz="0.0" iyy="0.0021942" iyz="0.0" izz="0.002013889583333333" />
     </inertial>
     <visual>
-      <origin xyz="0.0 0.0 0.1075" rpy="0.0 0.0 0.0" />
+      <origin xyz="0.0 -0.01634 0.1075" rpy="1.570796327 0.0 0.0" />
       <geometry>
-        <cylinder radius="0.015162571371205486" length="0.215" />
+        <box size="0.103923048 0.095 0.103923048" />
       </geometry>
-      <material name="link_estimated" />
+      <material name="link_equivalent" />
     </visual>
     <collision>
-      <origin xyz="0.0 0.0 0.1075" rpy="0.0 0.0 0.0" />
+      <origin xyz="0.0 -0.01634 0.1075" rpy="1.570796327 0.0 0.0" />
       <geometry>
-        <cylinder radius="0.015162571371205486" length="0.215" />
+        <box size="0.103923048 0.095 0.103923048" />
       </geometry>
     </collision>
   </link>
@@ -133,16 +133,16 @@
       <inertia ixx="0.0018310395833333333" ixy="0.0" ixz="0.0" iyy="0.0021942" iyz="0.0" izz="0.0018310395833333333" />
     </inertial>
     <visual>
-      <origin xyz="0.0 0.0 0.09300000000000001" rpy="0.0 0.0 0.0" />
+      <origin xyz="0.0 0.01634 0.093" rpy="-1.570796327 0.0 0.0" />
       <geometry>
-        <cylinder radius="0.016301802076679233" length="0.18600000000000003" />
+        <box size="0.103923048 0.085 0.103923048" />
       </geometry>
-      <material name="link_estimated" />
+      <material name="link_equivalent" />
     </visual>
     <collision>
-      <origin xyz="0.0 0.0 0.09300000000000001" rpy="0.0 0.0 0.0" />
+      <origin xyz="0.0 0.01634 0.093" rpy="-1.570796327 0.0 0.0" />
       <geometry>
-        <cylinder radius="0.016301802076679233" length="0.18600000000000003" />
+        <box size="0.103923048 0.085 0.103923048" />
       </geometry>
     </collision>
   </link>
@@ -162,14 +162,14 @@
     <visual>
       <origin xyz="0.0 0.0 0.08134100000000001" rpy="0.0 0.0 0.0" />
       <geometry>
-        <cylinder radius="0.006843588279603936" length="0.16268200000000002" />
+        <box size="0.064951905 0.064951905 0.0305" />
       </geometry>
-      <material name="link_estimated" />
+      <material name="link_equivalent" />
     </visual>
     <collision>
       <origin xyz="0.0 0.0 0.08134100000000001" rpy="0.0 0.0 0.0" />
       <geometry>
-        <cylinder radius="0.006843588279603936" length="0.16268200000000002" />
+        <box size="0.064951905 0.064951905 0.0305" />
       </geometry>
     </collision>
   </link>

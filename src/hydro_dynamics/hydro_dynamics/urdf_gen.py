@@ -16,13 +16,13 @@ Visual geometry (each ``<visual>`` has an equal ``<collision>``; ``<inertial>`` 
 
 * a link with a ``cylinder`` or ``box`` primitive (its inertia form) is drawn as that primitive at its
   centre of mass, in the frame of its inertia (a cylinder turned from URDF's z onto its ``axis``);
-* any other link is a cylinder from its joint along its link vector (to the next joint, or to a fixed
-  child), as long as that vector or twice its centre of mass's distance along it if longer (a main
-  arm whose telescopic arm is seated part-way), of solid steel (:data:`VISUAL_DENSITY`) with its mass: r = √(m / (ρ π L)); a link with no
-  length (a payload, a last link) is a sphere of that mass and density at its centre of mass.
+* any other link (a tensor given as numbers) is its equivalent box: the solid box of the link's mass
+  and inertia, at its centre of mass, along the tensor's principal axes, sides √(12·s/m) from the
+  principal second moments s = ∫x²dm (hdhsm7.yaml quotes these boxes per link); its sizes and rpy
+  are rounded to 1e-9 (m, rad) so that the text does not depend on LAPACK's last bits.
 
-Materials: ``link`` (from a primitive), ``link_estimated`` (sized from the mass), ``payload`` (a
-fixed link with mass). The hydraulic cylinders are not URDF joints (linkages between pivot points,
+Materials: ``link`` (a YAML primitive), ``link_equivalent`` (the equivalent box), ``payload`` (a
+fixed link with mass, also its equivalent box). The hydraulic cylinders are not URDF joints (linkages between pivot points,
 ``actuators[].transmission``): they are not links here — the web view computes them from the linkage.
 """
 from __future__ import annotations
@@ -81,8 +81,7 @@ def link_inertia(link: dict, where: str) -> np.ndarray:
     return check_inertia(tensor, where, mass)
 
 
-VISUAL_DENSITY = 7850.0   # kg/m³, steel: size of the links drawn from their mass alone
-MATERIALS = {"link": "0.95 0.6 0.1 1.0", "link_estimated": "0.6 0.6 0.65 1.0", "payload": "0.2 0.4 0.8 1.0"}
+MATERIALS = {"link": "0.95 0.6 0.1 1.0", "link_equivalent": "0.6 0.6 0.65 1.0", "payload": "0.2 0.4 0.8 1.0"}
 _AXIS_RPY = {"x": (0.0, math.pi / 2, 0.0), "y": (-math.pi / 2, 0.0, 0.0), "z": (0.0, 0.0, 0.0)}
 
 
@@ -94,17 +93,26 @@ def _rpy(rot) -> tuple[float, float, float]:
     return math.atan2(sign * rot[0, 1], rot[1, 1]), sign * math.pi / 2, 0.0
 
 
-def _rpy_z_to(v) -> np.ndarray:
-    """rpy of a rotation taking z onto the unit vector ``v``."""
-    z = np.asarray(v, float) / np.linalg.norm(v)
-    x = np.cross([0.0, 1.0, 0.0], z) if abs(z[1]) < 0.9 else np.cross(z, [1.0, 0.0, 0.0])
-    x /= np.linalg.norm(x)
-    return np.array(_rpy(np.column_stack([x, np.cross(z, x), z])))
+def _principal_axes(tensor) -> tuple[np.ndarray, np.ndarray]:
+    """(principal moments, proper rotation whose columns are the principal axes) of an inertia; a
+    diagonal tensor (to round-off) keeps its frame exactly, so equal moments never leave the axes to
+    LAPACK; eigenvector signs fixed (largest component positive)."""
+    off = tensor - np.diag(np.diag(tensor))
+    if np.all(np.abs(off) <= 1e-12 * np.abs(np.diag(tensor)).max()):   # round-off of a frame change
+        return np.diag(tensor).copy(), np.eye(3)
+    moments, axes = np.linalg.eigh(tensor)
+    for k in range(3):
+        if axes[np.argmax(np.abs(axes[:, k])), k] < 0:
+            axes[:, k] = -axes[:, k]
+    if np.linalg.det(axes) < 0:
+        axes[:, 2] = -axes[:, 2]
+    return moments, axes
 
 
-def link_visual(link: dict, com, rpy, vector, payload: bool = False):
+def link_visual(link: dict, com, rpy, tensor, payload: bool = False):
     """(material, xyz, rpy, shape, attributes) of a link's visual, in its URDF frame: ``com`` and
-    ``rpy`` of its inertial origin, ``vector`` from its joint to the next (module docstring)."""
+    ``rpy`` of its inertial origin, ``tensor`` its inertia about the centroid in that frame (module
+    docstring)."""
     rot = rpy_matrix(*rpy)
     if "cylinder" in link:
         c = link["cylinder"]
@@ -113,15 +121,11 @@ def link_visual(link: dict, com, rpy, vector, payload: bool = False):
                 {"radius": float(c["radius"]), "length": float(c["length"])})
     if "box" in link:
         return "link", com, rpy, "box", {"size": [float(v) for v in link["box"]["size"]]}
-    mass, vector = float(link["mass"]), np.asarray(vector, float)
-    length = float(np.linalg.norm(vector))
-    if payload or length < 1e-9:
-        radius = (3.0 * mass / (4.0 * math.pi * VISUAL_DENSITY)) ** (1.0 / 3.0)
-        return "payload" if payload else "link_estimated", com, (0.0, 0.0, 0.0), "sphere", {"radius": radius}
-    length = max(length, 2.0 * float(np.dot(com, vector)) / length)   # reach past a far centre of mass
-    radius = math.sqrt(mass / (VISUAL_DENSITY * math.pi * length))
-    return ("link_estimated", vector / np.linalg.norm(vector) * length / 2.0, _rpy_z_to(vector), "cylinder",
-            {"radius": radius, "length": length})
+    moments, axes = _principal_axes(np.asarray(tensor, float))
+    second = (moments.sum() / 2.0 - moments) / float(link["mass"])   # ∫x²dm/m about each principal axis
+    size = [round(math.sqrt(12.0 * max(v, 0.0)), 9) for v in second]
+    return ("payload" if payload else "link_equivalent", com, [round(v, 9) for v in _rpy(rot @ axes)],
+            "box", {"size": size})
 
 
 def _add_visual(link_el, visual):
@@ -208,8 +212,9 @@ def generate_urdf(desc: dict) -> str:
             link_el = ET.SubElement(root, "link", name=lname)
             com = np.asarray(link["com"], float)   # in D-H frame i
             com_u = rot_f @ com + p_f
-            _add_inertial(link_el, link["mass"], com_u, rpy_f, link_inertia(link, where))
-            _add_visual(link_el, link_visual(link, com_u, rpy_f, p_f))
+            tensor = link_inertia(link, where)
+            _add_inertial(link_el, link["mass"], com_u, rpy_f, tensor)
+            _add_visual(link_el, link_visual(link, com_u, rpy_f, tensor))
             fixed_prev = (p_f, rpy_f)
             parent = lname
         ee = desc.get("ee_frame", "ee")
@@ -226,23 +231,22 @@ def generate_urdf(desc: dict) -> str:
             _add_joint(root, joint["name"], joint["type"], parent, lname, joint["origin"], (0.0, 0.0, 0.0),
                        axis=joint["axis"], limit=_limits(kin, i, n, f"{name}.kinematics"))
             link_el = ET.SubElement(root, "link", name=lname)
-            _add_inertial(link_el, link["mass"], link["com"], (0.0, 0.0, 0.0), link_inertia(link, f"{name}.links[{i}]"))
-            nxt = [joints[i + 1]["origin"]] if i + 1 < n else [
-                f["origin"] for f in fixed_links if f["parent"] == lname]
-            _add_visual(link_el, link_visual(link, link["com"], (0.0, 0.0, 0.0), nxt[0] if nxt else (0.0, 0.0, 0.0)))
+            tensor = link_inertia(link, f"{name}.links[{i}]")
+            _add_inertial(link_el, link["mass"], link["com"], (0.0, 0.0, 0.0), tensor)
+            _add_visual(link_el, link_visual(link, link["com"], (0.0, 0.0, 0.0), tensor))
             parent = lname
         for j, fixed in enumerate(fixed_links):
             where = f"{name}.fixed_links[{j}]"
             lname = fixed["name"]
             link_el = ET.SubElement(root, "link", name=lname)
             if "mass" in fixed:
-                _add_inertial(link_el, fixed["mass"], fixed.get("com", [0.0, 0.0, 0.0]),
-                              (0.0, 0.0, 0.0), link_inertia(fixed, where))
-                _add_visual(link_el, link_visual(fixed, fixed.get("com", [0.0, 0.0, 0.0]), (0.0, 0.0, 0.0),
-                                                 (0.0, 0.0, 0.0), payload=True))
+                tensor = link_inertia(fixed, where)
+                com = fixed.get("com", [0.0, 0.0, 0.0])
+                _add_inertial(link_el, fixed["mass"], com, (0.0, 0.0, 0.0), tensor)
+                _add_visual(link_el, link_visual(fixed, com, (0.0, 0.0, 0.0), tensor, payload=True))
             _add_joint(root, f"{lname}_fixed", "fixed", fixed["parent"], lname, fixed["origin"], (0.0, 0.0, 0.0))
     ET.indent(root)
     return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
 
-__all__ = ["generate_urdf", "link_inertia", "link_visual", "VISUAL_DENSITY", "ModelError", "InertiaError"]
+__all__ = ["generate_urdf", "link_inertia", "link_visual", "ModelError", "InertiaError"]
