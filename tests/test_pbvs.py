@@ -112,3 +112,12 @@ def test_realtime_pbvs_loop_approaches_the_target(launch, ros):
     assert spin_until(executor, lambda: len(distances) > 50, 60), logs()
     assert spin_until(executor, lambda: distances[-1] < 0.005, 60), (distances[-1], logs())  # within 5 mm
     assert "Traceback" not in logs()
+
+
+def test_jerk_by_differences_is_the_third_derivative():
+    """The stencil against a closed form: q = t³ has q⃛ = 6 everywhere (exact for a cubic)."""
+    dt = 1e-3
+    t = np.arange(200) * dt
+    j = jerk_by_differences(t**3, dt)
+    assert np.all(np.isnan(j[[0, 1, -1]]))
+    assert np.allclose(j[2:-1], 6.0, rtol=1e-6)                # observed 2e-9 (rounding of t³)

@@ -24,6 +24,7 @@ import rclpy
 import rclpy.exceptions
 import rclpy.executors
 import rclpy.logging
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from .layout import ArrayLayout
@@ -347,7 +348,6 @@ class Inbox:
     def take(self, newest_only: bool = False) -> tuple[list, int]:
         """The waiting messages, decoded, oldest first (``newest_only``: just the newest one), and how
         many older ones were skipped unread."""
-        from rclpy.serialization import deserialize_message
         queue = self._queue
         if not queue:
             return [], 0
@@ -382,7 +382,6 @@ class PolledSubscription:
     def take(self, newest_only: bool = False) -> tuple[list, int]:
         """Every message waiting, decoded, oldest first (``newest_only``: only the newest is decoded),
         and how many older ones were skipped unread."""
-        from rclpy.serialization import deserialize_message
         raws = []
         while True:
             taken = self.handle.take_message(self.msg_type, True)
