@@ -134,7 +134,13 @@ class PbvsNode(Node):
         if self.plan is None:
             self.plan = PLANNERS[self.planner_kind].from_config(self.config.model_dump(), q, step / self.rate,
                                                                 robot=self.robot)
-            self.publish_until(step)
+            # lockstep: the first reference goes out with the first frame (_frame publishes the
+            # references up to a frame's step before giving it to the planner), so the plant waits
+            # at its first step, re-sending that state — and the camera that frame — until this
+            # node has the frame: one a reader matched too late for is not lost
+            self.last_step = step - 1
+            if self.mode == "realtime":
+                self.publish_until(step)
             self.get_logger().info(f"planning from step {step}")
         if self.mode == "realtime":
             self.publish_until(step + 1)
