@@ -82,7 +82,8 @@ EXTERNAL = {"numpy": "python3-numpy", "yaml": "python3-yaml", "scipy": "python3-
             "ament_index_python": "ament_index_python", "launch": "launch", "launch_ros": "launch_ros",
             "diagnostic_msgs": "diagnostic_msgs", "pydantic": "python3-pydantic",
             "pydantic_core": "python3-pydantic", "cv2": "python3-opencv",
-            "yourdfpy": "python3-yourdfpy"}   # yourdfpy: tests only (an independent URDF parser)
+            "yourdfpy": "python3-yourdfpy",   # yourdfpy: tests only (an independent URDF parser)
+            "viser": "python3-viser-pip"}
 
 
 @pytest.mark.parametrize("package", PACKAGES)

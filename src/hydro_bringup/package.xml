@@ -3,7 +3,7 @@
 <package format="3">
   <name>hydro_bringup</name>
   <version>0.1.0</version>
-  <description>Scenarios, launch files, an open-loop valve signal node and the `hydro` command line tool (run, launch, topic, bag, report) for the hydro suite.</description>
+  <description>Scenarios, launch files, an open-loop valve signal node and the `hydro` command line tool (run, launch, topic, bag, report, view) for the hydro suite.</description>
   <maintainer email="hydro@example.org">hydro developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -24,6 +24,8 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>pinocchio</exec_depend>          <!-- hydro view: the URDF visuals placed by the robot model -->
+  <exec_depend>python3-viser-pip</exec_depend>   <!-- hydro view: the web page's 3D scene and charts (PyPI viser) -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -13,5 +13,6 @@ ament_python_package(
     scripts={
         "hydro": "hydro_bringup.cli:main",
         "valve_signal_node": "hydro_bringup.valve_signal_node:main",
+        "view_node": "hydro_bringup.view_node:main",
     },
 )

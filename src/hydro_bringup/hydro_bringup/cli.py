@@ -8,6 +8,8 @@
   hydro report BAG --out DIR                       results table and plots of a recorded run
   hydro experiment NAME [--out DIR] [--short] [--transport inprocess|dds] [--only GLOB]
                                                    the seeds' experiments (hydro_control, hydro_studies)
+  hydro view [BAG] [--robot R] [--port P]          a web page of the machine and its signals: a bag
+                                                   replayed with a time slider, or live from the topics
 """
 from __future__ import annotations
 
@@ -90,6 +92,15 @@ def build_parser():
                    help="in-process controller classes (default), or the plant, trajectory, feedforward and "
                         "controller nodes as processes over DDS in lockstep (the same logs)")
     p.add_argument("--only", default=None, help="glob over the run labels, e.g. 'platform3/T1/10/*'")
+    p = sub.add_parser("view", help="web page of the machine in 3D and its signals (a bag, or live)")
+    p.add_argument("bag", nargs="?", help="bag folder to replay (omit: live from the running nodes)")
+    p.add_argument("--robot", default="", help="config/robots name (default: found from the joint names)")
+    p.add_argument("--host", default="127.0.0.1", help="address to serve on (0.0.0.0: every interface)")
+    p.add_argument("--port", type=int, default=8080, help="TCP port (0: any free one)")
+    p.add_argument("--window", type=float, default=5.0, help="seconds of history in the charts")
+    p.add_argument("--rate", type=float, default=30.0, help="page updates per second at most")
+    p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[],
+                   help="live: ROS arguments for the view node (remaps, e.g. -r __ns:=/arm1)")
     return parser
 
 
@@ -117,6 +128,9 @@ def main(argv=None) -> int:
         return cmd_report(args)
     if args.command == "experiment":
         return cmd_experiment(args)
+    if args.command == "view":
+        from .view import cmd_view
+        return cmd_view(args)
     if args.command == "param":
         from .param import cmd_param
         return cmd_param(args)
