@@ -198,9 +198,9 @@ def test_held():
     np.testing.assert_array_equal(at0, np.full((8, 1), 7.0))
 
 
-@pytest.mark.xfail(strict=True, reason="_held finds 'the first value' as the first all-finite row: "
-                   "a value with a NaN entry raises StopIteration or is back-filled by a later value")
 def test_held_value_with_nan():
+    """A value with a NaN entry is still the first value (it once raised StopIteration, or was
+    back-filled by a later complete value)."""
     times = np.arange(4) * 0.01
     key = lambda s: int(round(s * 1e6))
     later = {key(times[1]): np.array([np.nan, 1.0]), key(times[3]): np.array([2.0, 3.0])}

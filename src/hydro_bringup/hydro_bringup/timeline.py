@@ -62,14 +62,14 @@ def _held(times: np.ndarray, stamped: dict, width: int) -> np.ndarray:
     if not stamped:
         return out
     keys = np.round(times * 1e6).astype(np.int64)
-    last = None
+    last, first = None, None
     for k, key in enumerate(keys):
         value = stamped.get(int(key))
         if value is not None and len(value) == width:
             last = value
+            first = k if first is None else first
         if last is not None:
             out[k] = last
-    first = next(k for k in range(len(keys)) if np.isfinite(out[k]).all()) if np.isfinite(out).any() else None
     if first:
         out[:first] = out[first]
     return out
@@ -126,10 +126,9 @@ def read_bag(path) -> Timeline:
     t = t[keep]
     q = np.array([s[1] for s, k in zip(joints, keep) if k])
     n_act = len(next(iter(hyd.values()))[0]) if hyd else (len(next(iter(cmd.values()))) if cmd else 0)
-    hyd_rows = {k: v for k, v in hyd.items()}
     arrays = {"q": q, "q_d": _held(t, ref or desired, q.shape[1]), "u": _held(t, cmd, n_act)}
     for r, name in enumerate(("p_a", "p_b", "spool", "length")):
-        arrays[name] = _held(t, {k: v[r] for k, v in hyd_rows.items()}, n_act)
+        arrays[name] = _held(t, {k: v[r] for k, v in hyd.items()}, n_act)
     return Timeline(names, [f"a{i + 1}" for i in range(n_act)], t, **arrays)
 
 

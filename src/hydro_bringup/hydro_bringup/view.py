@@ -2,7 +2,7 @@
 
 The 3D scene is :mod:`hydro_bringup.scene` (links from the URDF's visuals, the hydraulic cylinders
 between their pivots, chambers coloured by pressure, the platform's legs); beside it, strip charts
-of q and q_d per joint, p_A and p_B per actuator, and the valve commands, each over the last
+of q and q_d per joint (mm or mrad), p_A and p_B per actuator (bar), and the valve commands, each over the last
 ``window`` seconds up to the time shown, and a table of the values at that time. A bag is replayed
 with a time slider and a play button; live (``hydro_bringup.view_node``) the page follows the
 newest state. Either way the page is updated at most ``rate`` times per second (the screen rate).
@@ -17,6 +17,8 @@ from .scene import MachineScene
 from .timeline import Timeline
 
 BAR = 1e-5
+# no shadow maps: they are most of the rendering cost without a GPU (software WebGL) and say nothing
+NO_SHADOWS = {"cast_shadow": False, "receive_shadow": False}
 COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
 
 
@@ -44,12 +46,14 @@ class View:
         self.handles = {}
         for shape in scene.shapes:
             if shape.kind == "box":
-                h = server.scene.add_box(shape.name, dimensions=shape.size, color=shape.color)
+                h = server.scene.add_box(shape.name, dimensions=shape.size, color=shape.color, **NO_SHADOWS)
             elif shape.kind == "cylinder":
                 h = server.scene.add_cylinder(shape.name, radius=float(shape.size[0]), height=1.0,
-                                              color=shape.color, scale=(1.0, 1.0, float(shape.size[1])))
+                                              color=shape.color, scale=(1.0, 1.0, float(shape.size[1])),
+                                              **NO_SHADOWS)
             else:
-                h = server.scene.add_icosphere(shape.name, radius=float(shape.size[0]), color=shape.color)
+                h = server.scene.add_icosphere(shape.name, radius=float(shape.size[0]), color=shape.color,
+                                               **NO_SHADOWS)
             self.handles[shape.name] = h
         self._aim_camera()
 
@@ -101,13 +105,16 @@ class View:
         scales = {"x": up.Scale(time=False, auto=True)}
         self.q_charts, self.p_charts = [], []
         empty = np.zeros(2)
-        units = self._joint_units()
+        units = self.units = self._joint_units()
+        self._q_series = []
+        self._with_q_d = None
         with gui.add_folder("joints: q (solid), q_d (dashed)"):
             for j, name in enumerate(self.scene.joint_names):
                 series = (up.Series(label="t (s)"),
                           up.Series(label=f"q {name}", stroke=COLORS[0], width=2),
                           up.Series(label=f"q_d {name}", stroke=COLORS[1], width=1.5, dash=(6.0, 4.0)))
-                self.q_charts.append(gui.add_uplot((empty, empty, empty), series, title=f"{name} ({units[j]})",
+                self._q_series.append(series)
+                self.q_charts.append(gui.add_uplot((empty, empty), series[:2], title=f"{name} ({units[j]})",
                                                    scales=scales, aspect=2.6))
         with gui.add_folder("chamber pressures (bar)"):
             for name in self.scene.actuator_names:
@@ -124,11 +131,12 @@ class View:
                                          title="valve commands (V)", scales=scales, aspect=2.0)
 
     def _joint_units(self) -> list[str]:
+        """mm for a prismatic joint (and the platform's z), mrad for a revolute one: uPlot's axes
+        print at most three decimals, which in m or rad would flatten a 0.4 mrad tilt to 0."""
         if self.scene.kind == "platform":
-            return ["m", "rad", "rad"]
-        import pinocchio  # noqa: F401
+            return ["mm", "mrad", "mrad"]
         model = self.scene.robot.model
-        return ["m" if model.joints[j + 1].shortname().startswith("JointModelP") else "rad"
+        return ["mm" if model.joints[j + 1].shortname().startswith("JointModelP") else "mrad"
                 for j in range(self.scene.robot.nq)]
 
     # -- drawing -------------------------------------------------------------------------------
@@ -138,8 +146,10 @@ class View:
         pa = s["p_a"] if timeline.has["p_a"] else None
         pb = s["p_b"] if timeline.has["p_b"] else None
         frame = self.scene.frame(s["q"], pa, pb)
-        idx = timeline.window(i, self.window)
+        idx = timeline.window(i, self.window, max_points=200)
         t = timeline.t[idx]
+        with_q_d = timeline.has["q_d"]        # a series of NaN would blank uPlot's whole chart
+        scale = np.array([1e3] * len(self.units))
         with self.server.atomic():
             for name, (pos, wxyz) in frame.poses.items():
                 h = self.handles[name]
@@ -150,19 +160,23 @@ class View:
             for name, color in frame.colors.items():
                 self.handles[name].color = color
             for j, chart in enumerate(self.q_charts):
-                chart.data = (t, timeline.q[idx, j], timeline.q_d[idx, j] if timeline.has["q_d"]
-                              else np.full(len(idx), np.nan))
+                q = timeline.q[idx, j] * scale[j]
+                if with_q_d != self._with_q_d:
+                    chart.series = self._q_series[j] if with_q_d else self._q_series[j][:2]
+                chart.data = (t, q, timeline.q_d[idx, j] * scale[j]) if with_q_d else (t, q)
+            self._with_q_d = with_q_d
             for a, chart in enumerate(self.p_charts):
                 chart.data = (t, timeline.p_a[idx, a] * BAR, timeline.p_b[idx, a] * BAR)
             self.u_chart.data = (t,) + tuple(timeline.u[idx, a] for a in range(len(self.scene.actuator_names)))
             self.status.content = f"t = {s['t']:.4f} s · sample {i + 1} of {len(timeline)}"
-            self.readout.content = self._table(s)
+            self.readout.content = self._table(s, scale)
         self._shown = i
 
-    def _table(self, s: dict) -> str:
-        rows = ["| joint | q | q_d |", "|---|---:|---:|"]
+    def _table(self, s: dict, scale) -> str:
+        rows = ["| joint | unit | q | q_d |", "|---|---|---:|---:|"]
         for j, name in enumerate(self.scene.joint_names):
-            rows.append(f"| {name} | {_fmt(s['q'][j])} | {_fmt(s['q_d'][j])} |")
+            rows.append(f"| {name} | {self.units[j]} | {_fmt(s['q'][j] * scale[j], 3)} | "
+                        f"{_fmt(s['q_d'][j] * scale[j], 3)} |")
         rows += ["", "| actuator | p_A (bar) | p_B (bar) | u (V) |", "|---|---:|---:|---:|"]
         for a, name in enumerate(self.scene.actuator_names):
             rows.append(f"| {name} | {_fmt(s['p_a'][a] * BAR, 3)} | {_fmt(s['p_b'][a] * BAR, 3)} | "
