@@ -11,7 +11,7 @@ OUT    ?= results
 export AMENT_PREFIX_PATH := $(abspath $(VENV))
 unexport _ROS_WHEELS_BOOTSTRAP_COMPLETE
 
-.PHONY: venv demo test bench soak urdf clean
+.PHONY: venv demo test bench soak urdf screenshots browser clean
 
 venv: $(VENV)/.hydro-installed
 
@@ -47,9 +47,19 @@ demo: venv
 	    --log-dir $(OUT)/pbvs/logs --quiet
 	$(VENV)/bin/hydro report $(OUT)/pbvs/bag --out $(OUT)/pbvs
 	$(VENV)/bin/hydro experiment pbvs-closed-loop --out $(OUT)/pbvs/experiment
+	@echo "watch a run in the browser: $(VENV)/bin/hydro view $(OUT)/closed_loop/bag   (or $(OUT)/demo/bag, $(OUT)/pbvs/bag; live: $(VENV)/bin/hydro view)"
 
-test: venv
+test: venv browser
 	$(PY) -m pytest -q tests
+
+# headless Chromium for tests/test_view.py (Debian's package; Playwright's own download cannot run
+# here). Installed only when missing and when apt can; otherwise those tests skip and say why.
+browser:
+	@command -v chromium >/dev/null 2>&1 || { command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ] \
+	    && (DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null 2>&1 \
+	        || (apt-get update -q >/dev/null 2>&1 && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null 2>&1)) \
+	    && echo "installed chromium for the browser tests"; } \
+	    || echo "no chromium and none installable: tests/test_view.py will skip"
 
 bench: venv
 	for f in bench/bench_*.py; do $(PY) $$f || exit 1; done
@@ -61,6 +71,11 @@ soak: venv
 
 urdf: venv
 	$(PY) tools/gen_urdf.py
+
+# results/view/{hdhsm7,platform3}.png (the README's pictures) from the demo's bags, and the browser's
+# frame rate while they play
+screenshots: venv browser
+	$(PY) tools/view_screenshots.py --out $(OUT)/view
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache

@@ -71,12 +71,9 @@ class ViewPage:
             self.external.append(url)
 
     def dismiss_notifications(self) -> None:
-        """Close the 'software WebGL' notice (it would cover part of the scene in screenshots)."""
-        for button in self.page.locator(".mantine-Notification-root button").all():
-            try:
-                button.click(timeout=2000)
-            except Exception:
-                pass
+        """Hide the client's notices ('software WebGL rendering detected', posted again whenever it
+        re-measures its frame rate): they would cover part of the scene in screenshots."""
+        self.page.add_style_tag(content=".mantine-Notifications-root { display: none !important; }")
         self.page.wait_for_timeout(300)
 
     # -- reading the page ------------------------------------------------------------------------
