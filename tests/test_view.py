@@ -100,10 +100,13 @@ def test_bag_replay_draws_the_machine_moves_it_and_shows_the_bags_values(robot, 
     assert drawn > 0.01 * area                    # the machine is on the screen
     assert moved > 100                            # and it moved (or its chambers changed colour)
 
-    # the bag at the time shown: the last joint_states at or before it
+    # the bag at the time shown: the last joint_states at or before it, and of each other topic its
+    # value at that step or, where the recorder lost it, its last value before (the view holds it)
     times = np.array(sorted(k for k, v in truth.items() if "q" in v))
     key = int(times[times <= round(t2 * 1e6) + 1][-1])
-    row = truth[key]
+    row = {}
+    for k in sorted(k for k in truth if k <= key):
+        row.update(truth[k])
     joints = [n for n in table if isinstance(table[n][0], str)]
     actuators = [n for n in table if n not in joints]
     assert len(joints) == len(row["q"]) and len(actuators) == len(row["p_a"])
@@ -152,5 +155,5 @@ def test_live_view_follows_a_running_lockstep_loop(launch, domain_id, tmp_path):
     from hydro_dynamics import load_robot
     robot = load_robot("hdhsm7")
     assert set(table) == set(robot.joint_names) | {a.name for a in robot.actuators}
-    q = np.array([table[name][0] for name in robot.joint_names])
+    q = np.array([table[name][1] * 1e-3 for name in robot.joint_names])     # shown in mm / mrad
     assert np.all(q >= robot.model.lowerPositionLimit - 1e-4) and np.all(q <= robot.model.upperPositionLimit + 1e-4)

@@ -23,17 +23,22 @@ def main():
     commands, states = [], []
     node.create_subscription(Float64MultiArray, "valve_command", lambda m: commands.append(time.monotonic()), qos)
 
-    def on_state(msg):
-        (step, _), values = HYDRAULICS.read(msg)
-        states.append((time.monotonic(), step, float(np.abs(HYDRAULICS.rows_by_name(values)["spool"]).max())))
+    raw_states = []
 
-    node.create_subscription(Float64MultiArray, "hydraulics/state", on_state, qos)
+    def on_state(raw):               # serialized: the arrival time costs µs, decoded at the end (a
+        raw_states.append((time.monotonic(), raw))   # decoding callback lagged a loaded CI machine by > 0.5 s)
+
+    node.create_subscription(Float64MultiArray, "hydraulics/state", on_state, qos, raw=True)
     print("monitoring", flush=True)
     try:
         spin_node(node)                  # until SIGINT (rclpy's handler shuts the context down)
     except KeyboardInterrupt:
         pass
     finally:
+        from rclpy.serialization import deserialize_message
+        for arrived, raw in raw_states:
+            (step, _), values = HYDRAULICS.read(deserialize_message(raw, Float64MultiArray))
+            states.append((arrived, step, float(np.abs(HYDRAULICS.rows_by_name(values)["spool"]).max())))
         with open(out, "w") as f:
             json.dump({"commands": commands, "states": states}, f)
     return 0
