@@ -163,3 +163,32 @@ def test_external_leg_force_on_both_paths():
     y_fast, y_ref, y_free = run(fast, 0.3), run(ref, 0.3), run(free, 0.3)
     assert np.abs(y_fast[:, :3] - y_ref[:, :3]).max() <= 1e-13
     assert np.abs(y_fast[:, :3] - y_free[:, :3]).max() > 1e-5        # the load did something
+
+
+@pytest.mark.parametrize("fast", [True, False])
+def test_legs_driven_into_both_end_stops_stay_at_them(fast):
+    """Full valve opening out, then in, then one leg against the others: each leg rests on its stop
+    (0.5 / 0.9 m) instead of failing the run. (The RK stages used to check the leg range and a stage
+    that reached 1e-12 m past a stop raised PlatformError: a closed loop on T2 run past its 20 s,
+    which leaves the workspace, killed the plant with a traceback.)"""
+    plant = PlatformPlant(P, fast=fast)
+    lengths = []
+    for volts, seconds in (((10.0, 10.0, 10.0), 3.0), ((-10.0, -10.0, -10.0), 4.0), ((10.0, -10.0, -10.0), 2.0)):
+        for _ in range(round(seconds / plant.dt)):
+            plant.step(np.array(volts))
+            lengths.append(P.leg_lengths(plant.y[:3], check=False))
+        assert np.all(np.isfinite(plant.y))
+    lengths = np.array(lengths)
+    n1, n2 = round(3.0 / plant.dt), round(7.0 / plant.dt)
+    assert lengths.min() >= P.min_length - 1e-9 and lengths.max() <= P.max_length + 1e-9
+    assert lengths[n1 - 1].min() == pytest.approx(P.max_length, abs=1e-6)      # all out, on the upper stop
+    assert lengths[n2 - 1].max() == pytest.approx(P.min_length, abs=1e-6)      # all in, on the lower stop
+    assert lengths[-1, 0] > lengths[n2 - 1, 0] + 0.05                          # leg 1 out again, the others held
+
+
+def test_a_state_out_of_the_legs_reach_still_raises():
+    for fast in (True, False):
+        plant = PlatformPlant(P, fast=fast)
+        plant.y[:3] = (0.3, 0.0, 0.0)
+        with pytest.raises(PlatformError, match="leg 1 length .* outside"):
+            plant.step()

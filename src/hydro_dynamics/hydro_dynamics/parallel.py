@@ -171,7 +171,7 @@ class Platform3:
             return [(float(payload), com, inertia * float(payload) / m)]
         return [payload]
 
-    def inverse_dynamics(self, q, qd, qdd, payload=None, gravity=None) -> np.ndarray:
+    def inverse_dynamics(self, q, qd, qdd, payload=None, gravity=None, check: bool = True) -> np.ndarray:
         """Axial actuator forces F (N, push positive) by the thesis' Newton–Euler route (eq. 2.22–2.41).
 
         payload: None = the YAML payload, 0 = none, a mass (scales the YAML payload), or (m, com, I).
@@ -179,7 +179,7 @@ class Platform3:
         """
         q = np.asarray(q, dtype=float)
         g = self.gravity if gravity is None else np.asarray(gravity, dtype=float)
-        st = self.legs(q, qd, qdd)
+        st = self.legs(q, qd, qdd, check=check)
         jinv = self._jinv(st, float(q[2]))
         if abs(np.linalg.det(jinv)) < 1e-9:
             raise PlatformError(f"singular pose q = {q.tolist()}")
@@ -215,7 +215,7 @@ class Platform3:
         axial = gen @ np.linalg.inv(jinv)                       # f^a = Jᵀ C (eq. 2.36–2.39)
         return axial + self.m_pis * np.einsum("...ij,ij->...i", acc_pis - g_leg, n)   # eq. 2.40–2.41
 
-    def mass_matrix(self, q, payload=None) -> np.ndarray:
+    def mass_matrix(self, q, payload=None, check: bool = True) -> np.ndarray:
         """M(q) column by column from the inverse dynamics with q̇ = 0, q̈ = e_j, G = 0 (eq. 2.52).
 
         As in the thesis, M maps q̈ to the three *leg forces* (F = M q̈ + F'), so it is not symmetric;
@@ -223,16 +223,16 @@ class Platform3:
         :meth:`inverse_jacobian`; tests/test_parallel.py checks it against the kinetic energy).
         (The thesis writes q = 0 there; M depends on q, so the pose is kept.)"""
         zero = np.zeros((3, 3))
-        return self.inverse_dynamics(q, zero, np.eye(3), payload, gravity=zero).T
+        return self.inverse_dynamics(q, zero, np.eye(3), payload, gravity=zero, check=check).T
 
-    def forward_dynamics(self, q, qd, forces, payload=None) -> np.ndarray:
+    def forward_dynamics(self, q, qd, forces, payload=None, check: bool = True) -> np.ndarray:
         """q̈ = M⁻¹(q)(F − F'(q, q̇)) with F' = Dynamics(q, q̇, 0) (eq. 2.47–2.51); the bias and the
         three columns of M come from one batched inverse-dynamics evaluation."""
         qd = np.asarray(qd, dtype=float)
         batch_qd = np.vstack([qd, np.zeros((3, 3))])
         batch_qdd = np.vstack([np.zeros(3), np.eye(3)])
         batch_g = np.vstack([self.gravity, np.zeros((3, 3))])
-        out = self.inverse_dynamics(q, batch_qd, batch_qdd, payload, gravity=batch_g)
+        out = self.inverse_dynamics(q, batch_qd, batch_qdd, payload, gravity=batch_g, check=check)
         return np.linalg.solve(out[1:].T, np.asarray(forces, dtype=float) - out[0])
 
     def energy(self, q, qd, payload=None) -> tuple[float, float]:

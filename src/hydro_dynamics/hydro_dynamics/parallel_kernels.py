@@ -403,10 +403,10 @@ def mass_matrix(q, p_a, b, geo, bodies, out):
 
 
 @njit(cache=True)
-def forward_dynamics_work(q, qd, forces, p_a, b, geo, bodies, qdd, W):
+def forward_dynamics_work(q, qd, forces, p_a, b, geo, bodies, qdd, W, check=True):
     """q̈ = M⁻¹(q)(F − F'(q, q̇)) (eq. 2.47–2.51) into qdd, with a (work_rows(len(bodies)), 3) work
-    buffer W; returns the status."""
-    status = prepare(q, p_a, b, geo, bodies, True, W)
+    buffer W; returns the status (``check``: legs outside their length range are an error)."""
+    status = prepare(q, p_a, b, geo, bodies, check, W)
     if status != OK:
         return status
     mass_and_bias(qd, geo, bodies, W)

@@ -689,13 +689,17 @@ class PlatformPlant(_HydraulicPlant):
         self._legs(q, qd)
         self._hydraulics(y, dy)
         dy[:3] = qd
-        dy[3:6] = self.platform.forward_dynamics(q, qd, self._force + self.external_leg_force, self.payload)
+        dy[3:6] = self.platform.forward_dynamics(q, qd, self._force + self.external_leg_force, self.payload,
+                                                 check=False)     # a stage may reach past an end stop
 
     def step(self, volts=None):
         """As _HydraulicPlant.step (the same RK4 sub-steps and stop enforcement); on the fast path the
         sub-steps between stop contacts run as one compiled call (platform_kernels.platform_substeps)."""
+        self._check_reach()                 # a state out of reach (set from outside) is an error
         if not self.fast:
-            return super().step(volts)
+            super().step(volts)
+            self._check_reach()
+            return self.y
         if volts is not None:
             self.set_valves(volts)
         pk, (k1, k2, k3, k4, tmp) = self._pk, self._work
@@ -718,12 +722,24 @@ class PlatformPlant(_HydraulicPlant):
         self.contact_force = self.contact_impulse / self.dt
         if not np.all(np.isfinite(self.y)):
             raise FloatingPointError("plant state became non-finite")
+        self._check_reach()
         return self.y
+
+    REACH_TOL = 1e-6     # m: how far past an end stop a leg may be after a step (stops hold it at 0)
+
+    def _check_reach(self):
+        """After a step: every leg within its stroke (the end stops keep it there). The RK stages
+        in between may reach past a stop by O(ẋ·h) — their dynamics do not check the range — but a
+        state out of the legs' reach (set from outside, or stops that failed) is the reference's
+        PlatformError."""
+        self._legs(self.y[:3], self.y[3:6])
+        if np.any(self._x < -self.REACH_TOL) or np.any(self._x > self._stroke + self.REACH_TOL):
+            self.platform.leg_lengths(self.y[:3])          # raises "pose unreachable: leg i length …"
 
     def _dynamics_failed(self, y, status):
         """A compiled stage met an unreachable or singular pose: raise the reference's PlatformError."""
         from hydro_dynamics.parallel import PlatformError
-        self.platform.forward_dynamics(y[:3], y[3:6], self._force, self.payload)
+        self.platform.forward_dynamics(y[:3], y[3:6], self._force, self.payload, check=False)
         raise PlatformError(f"platform forward dynamics failed (status {status}) at q = {y[:3].tolist()}")
 
     def reset(self, q0, qd0=None):
@@ -759,7 +775,7 @@ class PlatformPlant(_HydraulicPlant):
     def _stop_jacobian(self, q):
         """ẋ = J⁻¹q̇ (the leg rates) and the inverse of the symmetric mass matrix J⁻ᵀ·M of (z, α, β)."""
         jinv = self.platform.inverse_jacobian(q)
-        m_q = jinv.T @ self.platform.mass_matrix(q, self.payload)
+        m_q = jinv.T @ self.platform.mass_matrix(q, self.payload, check=False)   # at a stop, or just past it
         return jinv, np.linalg.inv(0.5 * (m_q + m_q.T))
 
 

@@ -35,6 +35,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
+from hydro_dynamics.parallel import PlatformError
 from hydro_common.layout import HYDRAULICS, VALVE_COMMAND, LayoutError
 from hydro_common.node import (Health, Inbox, PolledSubscription, array_message, as_float, as_floats, as_int, declare, one_of, spin_node,
                                run_node)
@@ -195,9 +196,9 @@ class PlantNode(Node):
             if self.disturbance is not None:
                 self.disturbance(self.plant)
             self.plant.step()
-        except FloatingPointError as exc:
-            self.get_logger().error(f"simulation diverged: {exc}")
-            raise
+        except (FloatingPointError, PlatformError) as exc:   # diverged, or a singular platform pose
+            self.get_logger().error(f"simulation stopped: {exc}")
+            raise FloatingPointError(str(exc)) from exc
         self.step_index += 1
 
     def _realtime_tick(self):

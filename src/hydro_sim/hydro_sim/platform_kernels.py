@@ -29,7 +29,7 @@ def platform_rhs(y, dy, p_a, b, geo, bodies, retracted, cmd, fluid, P, pump, sp,
     parallel_kernels work buffer (work_rows(len(bodies)) × 3); ``ext`` an external load as
     equivalent axial leg forces (hydro_dynamics.milling.platform_load), added to the actuator
     forces in the forward dynamics (``total``: a buffer of 3). Returns the forward dynamics' status
-    (0, 1–3 a leg out of range, 4 singular; dy[3:6] is not set then)."""
+    (0, or 4 singular; dy[3:6] is not set then)."""
     q, qd = y[:3], y[3:6]
     PK.leg_rates_work(q, qd, p_a, b, geo, False, x, xd, W)
     for i in range(3):
@@ -47,7 +47,9 @@ def platform_rhs(y, dy, p_a, b, geo, bodies, retracted, cmd, fluid, P, pump, sp,
     for i in range(3):
         dy[i] = qd[i]
         total[i] = force[i] + ext[i]
-    return PK.forward_dynamics_work(q, qd, total, p_a, b, geo, bodies, dy[3:6], W)
+    # no leg-range check: an RK stage may reach past an end stop by O(ẋ·h) before the plant
+    # enforces it after the sub-step; the geometry is valid there (only a singular pose is an error)
+    return PK.forward_dynamics_work(q, qd, total, p_a, b, geo, bodies, dy[3:6], W, False)
 
 
 
