@@ -255,3 +255,23 @@ def test_sqlite3_storage_and_play_options(launch, ros, domain_id, tmp_path):
     spin_until(executor, lambda: False, 0.3)          # a quiet window: other topics would arrive now
     assert len(got) == topics["/joint_states"] and not other       # only the selected topic
     assert len(clocks) == len(got)                                  # a /clock before every message
+
+
+def test_launch_stops_cleanly_on_sigterm(tmp_path):
+    """`timeout`, a CI runner or systemd stop a launch with SIGTERM: the nodes are stopped and it
+    says so, with no traceback (rclpy's own SIGTERM handler once shut the watcher's context down
+    under it: an ExternalShutdownException traceback)."""
+    import signal
+    import time
+    logs = tmp_path / "logs"
+    proc = subprocess.Popen([HYDRO, "launch", str(REPO / "config/scenarios/bench_step.yaml"), "--log-dir", str(logs),
+                             "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    end = time.monotonic() + 60
+    while not (logs / "plant.log").exists() or "lockstep" not in (logs / "plant.log").read_text():
+        assert time.monotonic() < end and proc.poll() is None, "the plant did not start"
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    out, _ = proc.communicate(timeout=30)
+    assert "stopped: SIGTERM" in out and "Traceback" not in out, out
+    pg = subprocess.run(["pgrep", "-f", str(logs)], capture_output=True, text=True, timeout=30)
+    assert pg.stdout.strip() == ""                                  # nothing left running

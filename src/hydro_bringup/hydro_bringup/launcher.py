@@ -173,7 +173,10 @@ def launch(scenario: dict, duration: float | None = None, record: str | None = N
     stopping = []
     old_int = signal.signal(signal.SIGINT, lambda *a: stopping.append("Ctrl-C"))
     old_term = signal.signal(signal.SIGTERM, lambda *a: stopping.append("SIGTERM"))
-    rclpy.init(domain_id=domain)
+    from rclpy.signals import SignalHandlerOptions
+    # rclpy's own handlers would replace the two above and shut the context down under the watcher
+    # (a SIGTERM, e.g. from `timeout`, ended in an ExternalShutdownException traceback)
+    rclpy.init(domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
     watcher = Node("hydro_launch", start_parameter_services=False)
     sim_time = [None]
 
