@@ -230,7 +230,7 @@ def test_trajectory_node_fills_the_steps_whose_states_it_missed(ros):
     """Lockstep (docs/topics.md): a trajectory node whose reader matched late sees state 0, then 7
     (states 1–6 went out before the plant's writer saw its reader); it must still publish the
     references of steps 1 … 8 in order — a missing one stalled a decimated controller — and a
-    repeated state re-sends only k + 1."""
+    repeated state re-sends k and k + 1 (a reference k a late reader missed would hold the loop)."""
     from hydro_common.node import array_message, output_qos
     from hydro_control.trajectory_node import TrajectoryNode
     from rclpy.parameter import Parameter
@@ -247,5 +247,45 @@ def test_trajectory_node_fills_the_steps_whose_states_it_missed(ros):
     assert sent[2:] == [2, 3, 4, 5, 6, 7, 8]
     traj.last_step = 8
     traj._on_state(state(7))               # the plant re-publishing the state it waits on
-    assert sent[9:] == [8]
+    assert sent[9:] == [7, 8]
     traj.destroy_node()
+
+
+def test_lockstep_controller_answers_a_repeated_state_with_the_same_command(ros):
+    """The plant re-sends state k while it waits for command k: the controller sends command k
+    again — the same message, not a second update of its integrators — so a command the plant's
+    reader missed cannot hold the loop for ever; a new state is computed as before."""
+    from hydro_common.layout import REFERENCE
+    from hydro_common.node import array_message
+    from hydro_control.controller_node import ControllerNode
+    from rclpy.parameter import Parameter
+    node, _ = ros
+    ctrl = ControllerNode(context=node.context, parameter_overrides=[
+        Parameter("robot", value="pbvs_arm5"), Parameter("controller", value="pid_position")])
+    sent = []
+
+    class Probe:
+        def publish(self, msg):
+            sent.append(VALVE_COMMAND.read(msg))
+    ctrl.pub = Probe()
+    model = load_plant("pbvs_arm5")
+    out = model.outputs()
+    rows = np.vstack([out.p_a, out.p_b, out.spool, out.length, out.velocity])
+    ref = np.vstack([out.q + 0.01, np.zeros(5), np.zeros(5)])
+    from sensor_msgs.msg import JointState
+    for k in (0, 1):
+        ctrl._on_reference(array_message(REFERENCE, ref, stamp=(k, k * 1e-3)))
+        js = JointState(position=out.q.tolist(), velocity=[0.0] * 5)
+        js.header.stamp.nanosec = k * 1_000_000
+        ctrl._on_joints(js)
+    ctrl._on_state(array_message(HYDRAULICS, rows, stamp=(0, 0.0)))
+    assert [c.stamp[0] for c in sent] == [0] and np.any(sent[0].values != 0.0)
+    updates = []
+    update = ctrl.controller.update
+    ctrl.controller.update = lambda *a: updates.append(1) or update(*a)
+    ctrl._on_state(array_message(HYDRAULICS, rows, stamp=(0, 0.0)))          # repeated
+    assert [c.stamp[0] for c in sent] == [0, 0] and np.array_equal(sent[1].values, sent[0].values)
+    assert updates == []                                                     # not computed again
+    ctrl._on_state(array_message(HYDRAULICS, rows, stamp=(1, 1e-3)))
+    assert [c.stamp[0] for c in sent] == [0, 0, 1] and updates == [1]
+    ctrl.destroy_node()

@@ -117,6 +117,9 @@ class ControllerNode(Node):
             (step, t), values = HYDRAULICS.read(msg, self.n_act)
         except LayoutError as exc:
             return self._reject("hydraulics/state", exc)
+        if self.mode == "lockstep" and step == self.done and self._msg is not None:
+            self.pub.publish(self._msg)       # the plant re-sends a state while it waits: so does this
+            return                            # node its command (the same one; the plant takes one)
         self.states[step] = (t, values)
         self._try(step)
 

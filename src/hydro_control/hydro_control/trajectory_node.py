@@ -65,6 +65,7 @@ class TrajectoryNode(Node):
         self.limits = plant_limits(plant)
         self._previous, self._switch = None, 0.0      # the source before the last accepted trajectory
         self.last_step = -1                           # the newest step published
+        self.last_state = -1                          # the newest state received (lockstep)
         self.n = len(self.names)
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self.health = Health(self)
@@ -132,7 +133,11 @@ class TrajectoryNode(Node):
         # every step up to k + 1, in order: a state this node's reader missed (matched after the
         # plant had gone on, e.g. while the controller held its command between control instants)
         # must not leave a reference unpublished; a repeated state re-sends k + 1 (idempotent)
-        for k in range(min(self.last_step + 1, step + 1), step + 2):
+        # a state seen before (the plant re-sends it while it waits) re-sends reference k too: a
+        # reference a late reader missed would otherwise hold the loop for ever
+        first = min(self.last_step + 1, step + 1) if step > self.last_state else step
+        self.last_state = max(self.last_state, step)
+        for k in range(first, step + 2):
             self.publish(k)
 
 
