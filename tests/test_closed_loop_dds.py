@@ -7,6 +7,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 
 from hydro_common.layout import HYDRAULICS, VALVE_COMMAND
+from hydro_common.node import output_qos
 from hydro_control.registry import make_controller
 from hydro_control.runner import run_closed_loop
 from hydro_control.trajectories import make_reference
@@ -23,8 +24,11 @@ def test_four_process_lockstep_equals_the_in_process_run(launch, ros):
     node, executor = ros
     steps = 400
     commands, states = {}, {}
+    # transient local, as the recorders: the controller may publish its first commands before this
+    # reader has matched its writer (a volatile reader once missed more than 5 % of 400 steps)
     node.create_subscription(Float64MultiArray, "valve_command",
-                             lambda m: commands.__setitem__(*[(s[0][0], s[1]) for s in [VALVE_COMMAND.read(m)]][0]), QOS)
+                             lambda m: commands.__setitem__(*[(s[0][0], s[1]) for s in [VALVE_COMMAND.read(m)]][0]),
+                             output_qos())
     node.create_subscription(Float64MultiArray, "hydraulics/state",
                              lambda m: states.__setitem__(*[(s[0][0], s[1]) for s in [HYDRAULICS.read(m)]][0]), QOS)
     # the plant first: it waits for its first command, re-publishing state 0, until this test sees it

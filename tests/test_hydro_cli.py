@@ -275,3 +275,18 @@ def test_launch_stops_cleanly_on_sigterm(tmp_path):
     assert "stopped: SIGTERM" in out and "Traceback" not in out, out
     pg = subprocess.run(["pgrep", "-f", str(logs)], capture_output=True, text=True, timeout=30)
     assert pg.stdout.strip() == ""                                  # nothing left running
+
+
+def test_view_refuses_what_it_cannot_show_with_one_line(tmp_path):
+    """`hydro view` on a missing bag, a folder that is no bag, or a robot it cannot draw: exit 2 and
+    a one-line reason, no traceback, no server left running."""
+    (tmp_path / "empty").mkdir()
+    for args, reason in (([str(tmp_path / "nope")], "no such bag"),
+                         ([str(tmp_path / "empty")], "cannot read the bag"),
+                         ([str(REPO / "config"), "--robot", "hydroid_bench"], "cannot read the bag")):
+        out = subprocess.run([HYDRO, "view", *args, "--port", "0"], capture_output=True, text=True, timeout=120)
+        assert out.returncode == 2 and reason in out.stderr and "Traceback" not in out.stderr, out.stderr
+    from hydro_bringup.scene import scene_for
+    from hydro_common.errors import ModelError
+    with pytest.raises(ModelError, match="not an actuator bench"):
+        scene_for("hydroid_bench")

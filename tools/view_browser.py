@@ -83,8 +83,14 @@ class ViewPage:
 
     def set_time(self, t: float, timeout: float = 30.0) -> float:
         """Type a time into the slider's box (as a user does) and wait until the page shows it."""
-        box = self.page.locator("xpath=//label[normalize-space(.)='time (s)']/ancestor::div[.//input[@type='text']][1]"
-                                "//input[@type='text']").first
+        # the slider's number box: the first NumberInput after the label in document order (an
+        # ancestor-based locator sometimes found the panel's websocket-address box first)
+        box = self.page.evaluate_handle("""() => {
+            const label = [...document.querySelectorAll('label')].find(l => l.textContent.trim() === 'time (s)');
+            return [...document.querySelectorAll('input[class*=NumberInput]')].find(
+                i => label.compareDocumentPosition(i) & Node.DOCUMENT_POSITION_FOLLOWING); }""").as_element()
+        if box is None:
+            raise RuntimeError("no time box on the page (not a bag replay?)")
         end = time.monotonic() + timeout
         while time.monotonic() < end:          # typed again if a busy page dropped the first try
             box.fill(f"{t:.4f}")

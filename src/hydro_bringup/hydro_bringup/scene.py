@@ -136,6 +136,9 @@ class MachineScene:
         return self._cyl[i].retracted
 
     def __init__(self, plant):
+        if not (hasattr(plant, "robot") or hasattr(plant, "platform")):
+            raise ModelError(f"{type(plant).__name__}: the view draws a serial robot or the parallel "
+                             "platform, not an actuator bench")
         self.plant = plant
         hyd = plant.hyd
         self.actuator_names = list(hyd.names)
