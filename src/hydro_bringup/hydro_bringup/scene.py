@@ -62,30 +62,17 @@ class Frame:
 
 
 def quaternion(rot: np.ndarray) -> np.ndarray:
-    """(w, x, y, z) of a rotation matrix (Shepperd's method, w ≥ 0)."""
-    m = np.asarray(rot, dtype=float)
-    tr = m[0, 0] + m[1, 1] + m[2, 2]
-    if tr > 0.0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        q = [0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s]
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
-        q = [(m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s]
-    elif m[1, 1] > m[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
-        q = [(m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s]
-    else:
-        s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
-        q = [(m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s]
-    q = np.array(q)
+    """(w, x, y, z) of a rotation matrix, w ≥ 0 (Pinocchio's Quaternion)."""
+    import pinocchio as pin
+    x, y, z, w = pin.Quaternion(np.asarray(rot, dtype=float)).coeffs()
+    q = np.array([w, x, y, z])
     return q if q[0] >= 0.0 else -q
 
 
 def axis_angle(axis, angle: float) -> np.ndarray:
-    """Rotation matrix about a unit axis (Rodrigues)."""
-    k = np.asarray(axis, dtype=float)
-    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + math.sin(angle) * kx + (1.0 - math.cos(angle)) * kx @ kx
+    """Rotation matrix about a unit axis (Pinocchio's exp3 of axis·angle)."""
+    import pinocchio as pin
+    return pin.exp3(np.asarray(axis, dtype=float) * float(angle))
 
 
 def z_to(direction) -> np.ndarray:
@@ -218,7 +205,7 @@ class MachineScene:
             j = robot.joint_names.index(act.joint)
             jid = j + 1
             axis = np.asarray(robot.chain.joints[j].axis, dtype=float)
-            info = {"jid": jid, "axis": axis, "revolute": robot.model.joints[jid].shortname().startswith("JointModelR")}
+            info = {"jid": jid, "axis": axis}
             if act.transmission.linkage is not None:
                 lk = act.transmission.linkage
                 if jid + 1 < model.njoints and model.parents[jid + 1] == jid:

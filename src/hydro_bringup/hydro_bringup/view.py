@@ -32,7 +32,6 @@ class View:
     def __init__(self, scene: MachineScene, *, host: str = "127.0.0.1", port: int = 8080,
                  window: float = 5.0, title: str = "", replay: Timeline | None = None):
         import viser
-        import viser.uplot  # noqa: F401  (the chart option types)
 
         self.scene = scene
         self.window = float(window)

@@ -12,9 +12,11 @@ the screen rate; in between, messages are overwritten unread).
 """
 from __future__ import annotations
 
+import re
 import sys
 import time
 
+import numpy as np
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -64,10 +66,8 @@ class ViewNode(Node):
 
     def poll(self) -> None:
         """One page update: take the newest messages and draw them."""
-        import numpy as np
         desc = self.newest("robot_description")
         if desc is not None and self.urdf_robot is None:
-            import re
             m = re.search(r"<robot\s+name\s*=\s*\"([^\"]+)\"", desc.data)
             self.urdf_robot = m.group(1) if m else None
         js = self.newest("joint_states")
