@@ -175,6 +175,28 @@ def test_deadline_schedule_catches_up_and_bounds_the_backlog():
     assert s.take(now + 0.5 * T) is None and s.take(now + T) is not None   # on schedule again
 
 
+def test_deadline_schedule_restarts_after_a_pause_without_catching_up():
+    """A paused realtime plant (hydro_sim.schedule.restart at the resume): the paused time is neither
+    caught up nor skipped nor counted as lateness or drift; earlier skipped steps stay the lag."""
+    from hydro_sim.schedule import DeadlineSchedule
+    T = 1e-3
+    s = DeadlineSchedule(T, 0.0, max_catchup=50)
+    for k in range(1, 11):
+        s.take(k * T)
+    while s.take(0.2) is not None:                           # a 190 ms stall: 140 steps skipped
+        pass
+    lag = s.drift(0.2)
+    assert s.skipped == 140 and lag == pytest.approx(140 * T, abs=T)
+    s.restart(5.0)                                           # resumed 4.8 s later
+    assert s.take(5.0 + 0.5 * T) is None                     # nothing due at once: no catch-up burst
+    assert s.take(5.0 + T) == pytest.approx(5.0 + T)         # the next step one period after the resume
+    assert s.skipped == 140 and s.drift(5.0 + T) == pytest.approx(lag, abs=T)
+    overruns = s.overruns
+    for k in range(2, 100):
+        assert s.take(5.0 + k * T + 1e-5) == pytest.approx(5.0 + k * T)
+    assert s.overruns == overruns
+
+
 def test_realtime_plant_reports_its_schedule(launch):
     """The realtime plant with max_steps logs its rate line (deadline lateness, drift, overruns);
     the figures are `make bench`'s job — here only that they are there and sane."""

@@ -171,6 +171,52 @@ def test_launch_stops_at_duration_records_and_leaves_no_orphans(tmp_path):
     assert "| cylinder |" in report.stdout and (tmp_path / "report" / "run.png").stat().st_size > 0
 
 
+def test_launch_record_holds_every_topic_from_step_0_and_the_latched_description(launch, ros, tmp_path):
+    """hydro launch --record starts the plant paused and resumes it once the recorder has matched
+    every node's topics: the bag (read by the mcap library) has step 0 of the states and of the
+    commands of the node started after the plant, and the latched robot_description (published once,
+    before any step) — recorded transient local, as rosbag2 adapts to the offer, and played back
+    latched: a transient-local reader (which a volatile writer cannot serve) gets it."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rclpy.qos import DurabilityPolicy
+    from std_msgs.msg import String
+    bag, logs = tmp_path / "bag", tmp_path / "logs"
+    out = subprocess.run([HYDRO, "launch", str(REPO / "config/scenarios/hdhsm7_open_loop.yaml"), "--duration", "0.3",
+                          "--record", str(bag), "--log-dir", str(logs), "--quiet"],
+                         capture_output=True, text=True, timeout=180)
+    assert out.returncode == 0, out.stdout + out.stderr
+    plant_log = (logs / "plant.log").read_text()
+    assert "paused at step 0" in plant_log and "resumed at step 0" in plant_log
+    steps, description = {}, []
+    with open(next(bag.glob("*.mcap")), "rb") as fh:
+        for _, channel, _, msg in make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            if channel.topic in ("/hydraulics/state", "/valve_command"):
+                steps.setdefault(channel.topic, []).append(int(msg.data[0]))
+            elif channel.topic in ("/joint_states", "/clock"):
+                stamp_of = msg.header.stamp if channel.topic == "/joint_states" else msg.clock
+                steps.setdefault(channel.topic, []).append(round((stamp_of.sec + stamp_of.nanosec * 1e-9) * 1e3))
+            elif channel.topic == "/robot_description":
+                description.append(msg.data)
+    for topic in ("/joint_states", "/hydraulics/state", "/clock", "/valve_command"):
+        assert steps[topic][0] == 0, (topic, steps[topic][:5])
+        assert set(range(300)) <= set(steps[topic]), topic          # and no step lost up to 0.3 s
+    assert description == [(REPO / "config/robots/hdhsm7.urdf").read_text()]
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    offered = {t["topic_metadata"]["name"]: t["topic_metadata"]["offered_qos_profiles"]
+               for t in meta["topics_with_message_count"]}
+    assert [q["durability"] for q in offered["/robot_description"]] == ["transient_local"]
+    assert [q["durability"] for q in offered["/joint_states"]] == ["volatile"]
+
+    node, executor = ros
+    received = []
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    node.create_subscription(String, "robot_description", lambda m: received.append(m.data), latched)
+    player = launch.command(HYDRO, "bag", "play", bag, "--topics", "/robot_description", "--wait-matching", "30")
+    assert spin_until(executor, lambda: received, 60), player.log()
+    assert player.wait_exit(30) == 0 and received == description
+
+
 def test_launch_reports_a_dying_required_node(tmp_path):
     scenario = tmp_path / "broken.yaml"
     scenario.write_text(yaml.safe_dump({"name": "broken", "nodes": [

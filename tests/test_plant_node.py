@@ -3,6 +3,7 @@ publisher in another: closed-form velocity at a constant opening, lockstep deter
 of malformed commands and the realtime watchdog."""
 import copy
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -150,6 +151,7 @@ def test_bad_robot_is_a_clear_error(launch):
     (["-p", "lockstep_timeout:=0.0"], "parameter 'lockstep_timeout' = 0.0: must be > 0"),
     (["-p", "max_steps:=-3"], "parameter 'max_steps' = -3: must be an integer ≥ 0"),
     (["-p", "disturbance:=wind"], "parameter 'disturbance' = 'wind': must be one of '', 'milling'"),
+    (["-p", "paused:=1"], "parameter 'paused' = 1: must be true or false"),
 ])
 def test_bad_parameters_are_one_clear_line_and_exit_2(launch, args, message, tmp_path):
     plant = launch("hydro_sim", "plant_node", *args)
@@ -166,6 +168,60 @@ def test_bad_hydraulics_key_is_named(launch, tmp_path):
     plant = launch("hydro_sim", "plant_node", "-p", f"robot:={path}")
     assert plant.wait_exit(30) == 2
     assert f"{path}: hydraulics.actuators.cylinder: missing key 'stroke'" in plant.log()
+
+
+def set_paused(node, executor, value: bool) -> None:
+    """``ros2 param set /plant paused VALUE`` from the test process."""
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    client = AsyncParameterClient(node, "/plant")
+    assert client.wait_for_services(timeout_sec=30)
+    future = client.set_parameters([Parameter("paused", value=value)])
+    assert spin_until(executor, future.done, 30)
+    assert future.result().results[0].successful
+
+
+def test_paused_lockstep_plant_holds_and_goes_on_where_it_stopped(launch, ros, tmp_path):
+    """Started paused, the lockstep plant publishes nothing (while a controller waits); resumed it
+    starts at step 0. Paused again for longer than lockstep_timeout it takes no step (and no
+    neutral-valve timeout), and resumed it goes on from the step it held: every step once, in order."""
+    node, executor = ros
+    rec = Recorder(node)
+    plant = launch("hydro_sim", "plant_node", "-p", f"robot:={bench_yaml(tmp_path)}", "-p", "paused:=true",
+                   "-p", "lockstep_timeout:=0.5")
+    ctrl = launch.script(PUBLISHER, "--volts", "6.0")
+    plant.wait_for_output(lambda text: "paused at step 0" in text, 30, "the paused line")
+    spin_until(executor, lambda: rec.states, 2.0)
+    assert rec.states == {}, "a paused plant published states"
+    set_paused(node, executor, False)
+    assert spin_until(executor, lambda: len(rec.states) > 200, 30), plant.log() + ctrl.log()
+    set_paused(node, executor, True)
+    holds = lambda text: re.findall(r"paused at step (\d+): set paused false", text)   # noqa: E731
+    held = int(holds(plant.wait_for_output(lambda text: len(holds(text)) == 2, 10, "the second hold"))[1])
+    spin_until(executor, lambda: False, 0.3)                 # the states before the pause arrive
+    assert max(rec.states) == held
+    spin_until(executor, lambda: max(rec.states) > held, 1.5)
+    assert max(rec.states) == held, "a paused plant stepped"
+    set_paused(node, executor, False)
+    assert spin_until(executor, lambda: max(rec.states) > held + 200, 30), plant.log()
+    assert sorted(rec.states)[:held + 201] == list(range(held + 201))
+    assert rec.states[held + 1]["time"] == pytest.approx((held + 1) * 1e-3)
+    log = plant.log()
+    assert "neutral valves" not in log and f"resumed at step {held}" in log
+
+
+def test_paused_realtime_plant_starts_when_resumed(launch, ros):
+    node, executor = ros
+    rec = Recorder(node)
+    plant = launch("hydro_sim", "plant_node", "-p", "robot:=pbvs_arm5", "-p", "mode:=realtime",
+                   "-p", "rate:=200.0", "-p", "paused:=true")
+    plant.wait_for_output(lambda text: "paused at step 0" in text, 30, "the paused line")
+    spin_until(executor, lambda: rec.states, 1.5)
+    assert rec.states == {}
+    set_paused(node, executor, False)
+    assert spin_until(executor, lambda: len(rec.states) > 20, 30), plant.log()
+    assert min(rec.states) <= 2                         # the run starts at the resume, not before
+    plant.stop()
 
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -10,12 +10,50 @@ from pathlib import Path
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from .messages import import_type
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+
+
+def _time(duration) -> QosTime:
+    sec, nsec = divmod(int(duration.nanoseconds), 1_000_000_000)
+    return QosTime(sec, nsec)
+
+
+def adapt_qos(offered) -> QoSProfile:
+    """The subscription QoS that matches every publisher's offer, as rosbag2's recorder adapts it:
+    reliable only if all are, transient local only if all are (a latched topic such as
+    robot_description — published once at start — is then recorded even if it went out before
+    the recorder matched)."""
+    reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in offered)
+    latched = bool(offered) and all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offered)
+    return QoSProfile(depth=1000,
+                      reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+def bag_qos(offered) -> list[Qos]:
+    """rclpy QoS profiles as the bag's ``offered_qos_profiles`` (so a player can offer them again)."""
+    return [Qos(QosHistory(int(p.history)), int(p.depth), QosReliability(int(p.reliability)),
+                QosDurability(int(p.durability)), _time(p.deadline), _time(p.lifespan),
+                QosLiveliness(int(p.liveliness)), _time(p.liveliness_lease_duration),
+                bool(p.avoid_ros_namespace_conventions)) for p in offered]
+
+
+def playback_qos(conn) -> QoSProfile:
+    """A player's QoS for a recorded topic: latched (transient local) and reliable when every
+    recorded offer was, as ``ros2 bag play`` does; otherwise reliable, volatile, depth 1000."""
+    offered = list(getattr(conn.ext, "offered_qos_profiles", []) or [])
+    latched = bool(offered) and all(q.durability == QosDurability.TRANSIENT_LOCAL for q in offered)
+    best_effort = any(q.reliability == QosReliability.BEST_EFFORT for q in offered)
+    return QoSProfile(depth=1000,
+                      reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
 def cmd_record(args) -> int:
@@ -47,7 +85,8 @@ def cmd_record(args) -> int:
                 node.get_logger().warning(f"not recording {name}: type {type_str} unknown to the typestore")
                 connections[name] = None
                 return
-            conn = writer.add_connection(name, type_str, typestore=TYPESTORE)
+            offered = [info.qos_profile for info in node.get_publishers_info_by_topic(name)]
+            conn = writer.add_connection(name, type_str, typestore=TYPESTORE, offered_qos_profiles=bag_qos(offered))
             connections[name] = conn
             counts[name] = 0
 
@@ -55,7 +94,7 @@ def cmd_record(args) -> int:
                 writer.write(conn, time.time_ns(), bytes(data))
                 counts[name] += 1
 
-            subs[name] = node.create_subscription(import_type(type_str), name, on_raw, 1000, raw=True)
+            subs[name] = node.create_subscription(import_type(type_str), name, on_raw, adapt_qos(offered), raw=True)
             print(f"recording {name} [{type_str}]", flush=True)
 
         last_scan = 0.0
@@ -122,7 +161,7 @@ def cmd_play(args) -> int:
     node = Node("hydro_bag_play", start_parameter_services=False)
     wanted = set(args.topics or [])
     conns = [c for c in reader.connections if not wanted or c.topic in wanted]
-    pubs = {c.id: node.create_publisher(import_type(c.msgtype), c.topic, 1000) for c in conns}
+    pubs = {c.id: node.create_publisher(import_type(c.msgtype), c.topic, playback_qos(c)) for c in conns}
     clock_pub = None
     if args.clock:
         from rosgraph_msgs.msg import Clock

@@ -1,7 +1,9 @@
 """``hydro launch SCENARIO.yaml`` — start a scenario's nodes as separate processes (what
 ``ros2 launch`` does), with parameters, remappings, namespace and a private ROS_DOMAIN_ID; keep
 and prefix their logs; stop them all on Ctrl-C, at ``--duration`` (simulation time from the
-plant's clock, else wall time) or when a required node dies; never leave orphans."""
+plant's clock in lockstep, wall time in realtime) or when a required node dies; never leave
+orphans. With ``--record`` the plants start paused and are resumed once every node is up and the
+recorder has matched all their topics (so the bag starts at step 0 on every topic)."""
 from __future__ import annotations
 
 import os
@@ -40,8 +42,8 @@ class Scenario(Schema):
     """A scenario (config/scenarios/<name>.yaml): the processes ``hydro launch`` starts."""
     name: str = field(None, default_doc="file name", desc="scenario name")
     description: str = field(None, default_doc="name", desc="one line (the generated launch file's docstring)")
-    duration: Number = field(0.0, ge=0, unit="s", desc="stop at this simulation time (the plant's clock, "
-                                                       "else wall time); 0: at Ctrl-C or when a required node exits")
+    duration: Number = field(0.0, ge=0, unit="s", desc="stop at this simulation time (a lockstep plant's "
+                                                       "clock, else wall time); 0: at Ctrl-C or when a required node exits")
     namespace: str = field(None, default_doc="none", desc="ROS namespace of every node")
     domain_id: int = field(None, ge=0, le=232, default_doc="private", desc="ROS_DOMAIN_ID (default: one private to the launch)")
     nodes: list[ScenarioNode] = field(min_length=1, desc="the node processes, started in this order")
@@ -127,9 +129,10 @@ class Process:
         return self.proc.returncode
 
 
-def _wait_for_recorder(recorder, timeout=15.0, settle=0.7):
+def _wait_for_recorder(recorder, timeout=15.0, settle=1.0):
     """Block until the recorder has subscribed to and matched every topic it sees, with no new
-    topic for ``settle`` s — so the first node's topics are recorded from their first message."""
+    topic for ``settle`` s — so the topics of the nodes up so far are recorded from their first
+    message. False at ``timeout``."""
     end = time.monotonic() + timeout
     last_change, last_state = time.monotonic(), None
     while time.monotonic() < end:
@@ -144,6 +147,60 @@ def _wait_for_recorder(recorder, timeout=15.0, settle=0.7):
             return True
         time.sleep(0.05)
     return False
+
+
+def _is_plant(node: dict) -> bool:
+    return node.get("package") == "hydro_sim" and node.get("executable") == "plant_node"
+
+
+def _node_path(node: dict, namespace: str | None) -> tuple[str, str]:
+    """(name, namespace) of a scenario node as the ROS graph lists it."""
+    ns = node.get("namespace", namespace) or ""
+    return node["name"], "/" + ns.strip("/")
+
+
+def _wait_for_nodes(watcher, nodes, namespace, procs, timeout=60.0) -> list[str]:
+    """Block until every scenario node is in the graph with an endpoint of its own (a publisher or a
+    subscription besides /rosout and /parameter_events: it has got through its constructor), or
+    its process has exited; returns the nodes still missing at ``timeout``."""
+    import rclpy
+    builtin = {"/rosout", "/parameter_events"}
+    missing = {_node_path(n, namespace) for n in nodes}
+    end = time.monotonic() + timeout
+    while missing and time.monotonic() < end:
+        rclpy.spin_once(watcher, timeout_sec=0.05)
+        present = set(watcher.get_node_names_and_namespaces())
+        for name, ns in list(missing):
+            if (name, ns) not in present:
+                continue
+            try:
+                topics = {t for t, _ in watcher.get_publisher_names_and_types_by_node(name, ns)}
+                topics |= {t for t, _ in watcher.get_subscriber_names_and_types_by_node(name, ns)}
+            except Exception:        # rclpy.NodeNameNonExistentError: left the graph meanwhile
+                continue
+            if topics - builtin:
+                missing.discard((name, ns))
+        if any(p.proc.poll() is not None for p in procs):
+            break                    # the main loop reports the dead node
+    return sorted(f"{ns.rstrip('/')}/{name}" for name, ns in missing)
+
+
+def _resume(watcher, fqn: str, timeout: float = 30.0) -> str | None:
+    """Set ``paused`` false on a plant node; None, or why it failed."""
+    import rclpy
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    client = AsyncParameterClient(watcher, fqn)       # (its service clients go with the watcher)
+    if not client.wait_for_services(timeout_sec=timeout):
+        return f"{fqn}: no parameter service within {timeout:g} s"
+    future = client.set_parameters([Parameter("paused", value=False)])
+    end = time.monotonic() + timeout
+    while not future.done() and time.monotonic() < end:
+        rclpy.spin_once(watcher, timeout_sec=0.05)
+    if not future.done():
+        return f"{fqn}: no answer to 'set paused false' within {timeout:g} s"
+    result = future.result().results[0]
+    return None if result.successful else f"{fqn}: paused false refused: {result.reason}"
 
 
 def _private_domain():
@@ -168,6 +225,8 @@ def launch(scenario: dict, duration: float | None = None, record: str | None = N
     print(f"[hydro] scenario {name}: {len(scenario['nodes'])} nodes, ROS_DOMAIN_ID={domain}, logs in {logs}",
           flush=True)
     procs: list[Process] = []
+    lockstep = any(_is_plant(n) and (n.get("parameters") or {}).get("mode", "lockstep") == "lockstep"
+                   for n in scenario["nodes"])
     recorder = None
     stop_reason, code = "", 0
     stopping = []
@@ -190,26 +249,50 @@ def launch(scenario: dict, duration: float | None = None, record: str | None = N
             cmd = [sys.executable, "-m", "hydro_bringup.cli", "bag", "record", "-o", str(record), "-a",
                    *[arg for x in scenario.get("record_exclude", []) for arg in ("-x", x)]]
             recorder = Process("record", cmd, env, logs / "record.log", echo)
+        # a recorded run: the plants start paused and go on once every node is up and the recorder
+        # has matched all their topics, so the bag holds every topic from step 0 (a node that is
+        # discovered late would otherwise lose its first messages: its first second, once, in CI)
+        gated = []
         for node in scenario["nodes"]:
-            params = node.get("parameters") or {}
+            params = dict(node.get("parameters") or {})
+            if recorder is not None and _is_plant(node) and "paused" not in params:
+                params["paused"] = True
+                gated.append(node)
             params_file = None
             if params:
                 params_file = logs / f"{node['name']}.params.yaml"
                 params_file.write_text(yaml.safe_dump({"/**": {"ros__parameters": params}}))
             cmd = node_command(node, namespace, params_file)
             procs.append(Process(node["name"], cmd, env, logs / f"{node['name']}.log", echo))
-            if recorder is not None and node is scenario["nodes"][0]:
+            if recorder is not None and node is scenario["nodes"][0] and not gated:
                 _wait_for_recorder(recorder)
+        if gated:
+            missing = _wait_for_nodes(watcher, scenario["nodes"], namespace, procs)
+            if missing:
+                print(f"[hydro] warning: not up within 60 s: {', '.join(missing)}", file=sys.stderr)
+            if not _wait_for_recorder(recorder):
+                print("[hydro] warning: the recorder had not matched every topic within 15 s", file=sys.stderr)
+            for node in gated:
+                name, ns = _node_path(node, namespace)
+                if any(p.proc.poll() is not None for p in procs):
+                    break                # the main loop reports the dead node
+                error = _resume(watcher, f"{ns.rstrip('/')}/{name}")
+                if error:
+                    print(f"[hydro] {error}", file=sys.stderr)
+                    stopping.append(f"could not resume the plant ({error})")
+                    code = 1
         start = time.monotonic()
         while True:
             rclpy.spin_once(watcher, timeout_sec=0.05)
             if stopping:
                 stop_reason = stopping[0]
                 break
-            elapsed = sim_time[0] if sim_time[0] is not None else time.monotonic() - start
+            # a lockstep run's duration is simulation time only: until the first clock message it is
+            # 0 (not wall time, which, in a slow start, once ended a 1 s run before its first step)
+            elapsed = sim_time[0] if sim_time[0] is not None else (0.0 if lockstep else time.monotonic() - start)
             if progress:
                 total = f" / {duration:.3f}" if duration else ""
-                clock = "sim" if sim_time[0] is not None else "wall"
+                clock = "sim" if sim_time[0] is not None or lockstep else "wall"
                 sys.stderr.write(f"\r[hydro] {clock} time {elapsed:.3f}{total} s ")
                 sys.stderr.flush()
             if duration and elapsed >= duration:

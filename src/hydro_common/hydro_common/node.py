@@ -192,6 +192,15 @@ def as_int(lo: int = 0):
     return check
 
 
+def as_bool():
+    """A check: true or false (not 0/1 or a string: ``paused:=1`` is refused, not read as true)."""
+    def check(value):
+        if not isinstance(value, bool):
+            raise ValueError("must be true or false")
+        return value
+    return check
+
+
 def one_of(*choices):
     def check(value):
         if value not in choices:

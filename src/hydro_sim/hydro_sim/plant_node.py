@@ -10,7 +10,10 @@ Parameters: ``robot``, ``rate`` (Hz, default 1000), ``mode`` (``lockstep`` | ``r
 ``initial_positions`` (one per joint; empty = model default), ``watchdog`` (s, default 0.05),
 ``lockstep_timeout`` (wall s to wait for a step's command before stepping with neutral valves,
 default 1.0), ``max_steps`` (0 = run until shut down), ``disturbance`` (a load of
-hydro_sim.disturbances, e.g. ``milling`` on the platform; default none).
+hydro_sim.disturbances, e.g. ``milling`` on the platform; default none), ``paused`` (settable, as
+Gazebo's: while true the plant neither steps nor publishes states; started paused it publishes its
+first state only when resumed — ``hydro launch --record`` starts it so and resumes it once the
+recorder has matched every node's topics, so a bag holds every topic from step 0).
 
 Lockstep: the plant publishes the state of step k (stamp (k, t_k)) and advances to k+1 only when
 a valve command stamped with step k has arrived; commands for other steps are ignored. Time is
@@ -37,7 +40,7 @@ from std_msgs.msg import Float64MultiArray, String
 
 from hydro_dynamics.parallel import PlatformError
 from hydro_common.layout import HYDRAULICS, VALVE_COMMAND, LayoutError
-from hydro_common.node import (Health, Inbox, PolledSubscription, array_message, as_float, as_floats, as_int, declare, one_of, spin_node,
+from hydro_common.node import (Health, Inbox, PolledSubscription, array_message, as_bool, as_float, as_floats, as_int, declare, one_of, spin_node,
                                run_node)
 
 from .disturbances import DISTURBANCES, make_disturbance
@@ -72,6 +75,8 @@ class PlantNode(Node):
                                  check=as_int(0))
         disturbance = declare(self, "disturbance", "", "load disturbance (hydro_sim.disturbances; start only)",
                               check=one_of("", *DISTURBANCES))
+        self.paused = declare(self, "paused", False, "hold the simulation: no steps, no states (settable)",
+                              read_only=False, check=as_bool())
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.disturbance = make_disturbance(disturbance, self.plant)
         self.n = len(self.plant.hyd.specs)
@@ -127,11 +132,11 @@ class PlantNode(Node):
         return super().destroy_node()
 
     # -- parameters -------------------------------------------------------------------------------
-    SETTABLE = {"watchdog": as_float(0.0), "lockstep_timeout": as_float(0.0)}
+    SETTABLE = {"watchdog": as_float(0.0), "lockstep_timeout": as_float(0.0), "paused": as_bool()}
 
     def _on_set_parameters(self, params):
-        """watchdog and lockstep_timeout apply at once when valid; the others are read-only (rclpy
-        refuses a set with "read-only" before this runs)."""
+        """watchdog, lockstep_timeout and paused apply at once when valid; the others are read-only
+        (rclpy refuses a set with "read-only" before this runs)."""
         values = {}
         for p in params:
             if p.name not in self.SETTABLE:
@@ -141,9 +146,25 @@ class PlantNode(Node):
             except ValueError as exc:
                 return SetParametersResult(successful=False, reason=f"{p.name} = {p.value!r}: {exc}")
         for name, value in values.items():
+            if name == "paused":
+                if value != self.paused:
+                    self.get_logger().info(f"{'paused' if value else 'resumed'} at step {self.step_index} "
+                                           f"(t = {self.plant.t:.6g} s)")
+            else:
+                self.get_logger().info(f"{name} set to {value:g}")
             setattr(self, name, value)
-            self.get_logger().info(f"{name} set to {value:g}")
         return SetParametersResult(successful=True)
+
+    def hold(self, executor) -> bool:
+        """While ``paused``: serve callbacks (the parameter service resumes it), nothing else.
+        False if the node is shut down meanwhile."""
+        if self.paused:
+            self.get_logger().info(f"paused at step {self.step_index}: set paused false to go on")
+        while self.paused:
+            executor.spin_once(timeout_sec=0.05)
+            if not rclpy.ok(context=self.context):
+                return False
+        return True
 
     # -- input ------------------------------------------------------------------------------------
     def read_commands(self, newest_only: bool = False) -> None:
@@ -217,7 +238,10 @@ class PlantNode(Node):
         every 0.5 s (so a node that joined late, or whose reader was matched only after state k went
         out, gets it: the others answer a repeated state idempotently). Until the first command ever
         arrives it waits indefinitely; afterwards a missing command for ``lockstep_timeout`` makes
-        it step with neutral valves."""
+        it step with neutral valves. ``paused`` holds it before a step (the time paused does not count
+        towards ``lockstep_timeout``)."""
+        if not self.hold(executor):
+            return
         self.publish_state()
         started = False
         walls = np.full(self.max_steps + 1, np.nan) if self.max_steps else None   # wall time of each step
@@ -225,7 +249,14 @@ class PlantNode(Node):
             deadline = time.monotonic() + self.lockstep_timeout
             republish = time.monotonic() + 0.5
             self.read_commands()
-            while self.command_step != self.step_index and (not started or time.monotonic() < deadline):
+            while (self.command_step != self.step_index and (not started or time.monotonic() < deadline)
+                   or self.paused):
+                if self.paused:
+                    if not self.hold(executor):
+                        return
+                    deadline = time.monotonic() + self.lockstep_timeout
+                    republish = time.monotonic() + 0.5
+                    continue
                 executor.spin_once(timeout_sec=0.01)
                 if not rclpy.ok(context=self.context):
                     return
@@ -289,10 +320,16 @@ def run_realtime(node: PlantNode, executor) -> None:
     period = 1.0 / node.rate
     walls = np.full(node.max_steps + 1, np.nan) if node.max_steps else None
     lateness = np.full(node.max_steps + 1, np.nan) if node.max_steps else None
+    if not node.hold(executor):
+        return
     node._realtime_tick()                             # the first step loads the kernels: not scheduled
     schedule = DeadlineSchedule(period, time.monotonic(), MAX_CATCHUP)
     last_spin = time.monotonic()
     while rclpy.ok(context=node.context):
+        if node.paused:                               # resumed: the schedule starts again from now
+            if not node.hold(executor):
+                return
+            schedule.restart(time.monotonic())
         now = time.monotonic()
         deadline = schedule.take(now)
         if deadline is None:

@@ -20,6 +20,11 @@ class DeadlineSchedule:
         self.skipped = 0
         self.overruns = 0
 
+    def restart(self, now: float) -> None:
+        """Continue from ``now`` as if the last step had just ended (after a pause: the time paused
+        is neither caught up, nor skipped, nor drift)."""
+        self.t0 = float(now) - self.k * self.period
+
     def next_deadline(self) -> float:
         return self.t0 + (self.k + 1) * self.period
 
