@@ -217,6 +217,28 @@ def test_launch_record_holds_every_topic_from_step_0_and_the_latched_description
     assert player.wait_exit(30) == 0 and received == description
 
 
+def test_record_writes_what_had_arrived_when_it_was_stopped(launch, ros, tmp_path):
+    """A burst the recorder cannot keep up with (900 messages published back to back, one callback
+    per spin there), then Ctrl-C at once: every message that had reached it is still written — the
+    recorder drains its readers before it closes the bag (it used to drop what was still queued)."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    node, executor = ros
+    bag = tmp_path / "bag"
+    rec = launch.command(HYDRO, "bag", "record", "-o", bag, "burst")
+    pub = node.create_publisher(Float64MultiArray, "burst", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    rec.wait_for_output(lambda text: "matched /burst" in text, 60, "the match")
+    assert spin_until(executor, lambda: pub.get_subscription_count() > 0, 30)
+    spin_until(executor, lambda: False, 0.5)                         # the readers' side of the match
+    for i in range(900):
+        pub.publish(Float64MultiArray(data=[float(i)]))
+    rec.stop(timeout=30)
+    assert rec.proc.returncode == 0, rec.log()
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        got = [int(reader.deserialize(raw, c.msgtype).data[0]) for c, _, raw in reader.messages()]
+    assert got == list(range(900)), (len(got), rec.log())
+
+
 def test_launch_reports_a_dying_required_node(tmp_path):
     scenario = tmp_path / "broken.yaml"
     scenario.write_text(yaml.safe_dump({"name": "broken", "nodes": [

@@ -65,7 +65,7 @@ def bags(tmp_path_factory):
                              capture_output=True, text=True, timeout=300)
         assert run.returncode == 0, run.stdout + run.stderr
         spans = {name: max(t for t, v in bag_values(bag).items() if name in v) for name in ("q", "p_a", "u")}
-        assert min(spans.values()) >= 0.95e6, f"{robot}: the bag ends early (µs): {spans}"
+        assert min(spans.values()) >= 0.9e6, f"{robot}: the bag ends before t = 0.9 s, the test's second time (µs): {spans}"
         out[robot] = bag
     return out
 

@@ -65,10 +65,20 @@ def cmd_record(args) -> int:
         print("error: give topics or -a", file=sys.stderr)
         return 2
     storage = StoragePlugin.SQLITE3 if args.storage == "sqlite3" else StoragePlugin.MCAP
-    rclpy.init()
+    from rclpy.signals import SignalHandlerOptions
+    # Ctrl-C and SIGTERM end the recording, then what has already arrived is still written (rclpy's
+    # own handler would shut the context down at once and lose the messages still queued: the
+    # last 0.1 s of a 1 kHz topic once, in CI); a second Ctrl-C stops at once
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = Node("hydro_bag_record", start_parameter_services=False)
     stop = []
-    signal.signal(signal.SIGTERM, lambda *a: stop.append(1))
+
+    def on_signal(*_):
+        if stop:
+            raise KeyboardInterrupt
+        stop.append(1)
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
     wanted = {node.resolve_topic_name(t) for t in args.topics}
     try:
         excluded = [re.compile(x) for x in getattr(args, "exclude_regex", [])]
@@ -116,12 +126,23 @@ def cmd_record(args) -> int:
                             matched.add(name)
                             print(f"matched {name}", flush=True)     # hydro launch waits for this
                 rclpy.spin_once(node, timeout_sec=0.02)
+            drain(node, counts)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
     node.destroy_node()
     rclpy.try_shutdown()
     print(f"wrote {out}: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())), flush=True)
     return 0
+
+
+def drain(node, counts, quiet: float = 0.3, timeout: float = 10.0) -> None:
+    """Write what has arrived but not been taken yet: spin until no message came for ``quiet`` s."""
+    last, since = sum(counts.values()), time.monotonic()
+    end = since + timeout
+    while rclpy.ok() and time.monotonic() < end and time.monotonic() - since < quiet:
+        rclpy.spin_once(node, timeout_sec=0.02)
+        if (total := sum(counts.values())) != last:
+            last, since = total, time.monotonic()
 
 
 def cmd_info(args) -> int:
