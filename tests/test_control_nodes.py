@@ -289,3 +289,54 @@ def test_lockstep_controller_answers_a_repeated_state_with_the_same_command(ros)
     ctrl._on_state(array_message(HYDRAULICS, rows, stamp=(1, 1e-3)))
     assert [c.stamp[0] for c in sent] == [0, 0, 1] and updates == [1]
     ctrl.destroy_node()
+
+
+def test_trajectory_node_holds_the_last_reachable_pose_when_its_source_leaves_the_limits(ros):
+    """platform3's T2 (z = 0.6 + 0.01·t) leaves the workspace after ~25 s: the node then holds the
+    last pose whose legs (hydro_dynamics.parallel, computed here independently) are in range, at
+    rest, once logged — never a reference the feedforward and the plant would refuse — until a new
+    joint_trajectory is accepted; a source that starts outside the limits is refused at start."""
+    from hydro_control.trajectories import make_reference
+    from hydro_control.trajectory_node import TrajectoryNode
+    node, _ = ros
+    rate = 100.0
+    traj = TrajectoryNode(context=node.context, parameter_overrides=[
+        Parameter("robot", value="platform3"), Parameter("trajectory", value="T2"), Parameter("rate", value=rate)])
+    sent = {}
+
+    class Probe:
+        def publish(self, msg):
+            (step, t), rows = REFERENCE.read(msg)
+            sent[step] = rows
+    traj.pub = Probe()
+    plant = load_plant("platform3")
+    source = make_reference(plant, "T2")
+    platform = plant.platform
+    legs = lambda pose: platform.leg_lengths(pose, check=False)                   # noqa: E731
+    inside = lambda pose: bool(np.all((legs(pose) >= platform.min_length) & (legs(pose) <= platform.max_length)))  # noqa: E731
+    exit_step = next(k for k in range(10000) if not inside(source(k * (1.0 / rate))[0]))
+    assert 20 * rate < exit_step < 40 * rate                                     # T2 does leave (about 25 s)
+    for k in range(exit_step + 300):
+        traj.publish(k)
+    for k in range(exit_step):
+        assert np.array_equal(sent[k], source(k * (1.0 / rate))), k                 # followed exactly until then
+    for k in range(exit_step, exit_step + 300):
+        assert np.array_equal(sent[k][0], sent[exit_step - 1][0]) and not np.any(sent[k][1:]), k
+        assert inside(sent[k][0])
+    assert traj.health.totals == {"reference held at the limits": 1}
+    # a new joint_trajectory, back down to z = 0.6 m in 2 s, is accepted and ends the hold
+    k0 = exit_step + 300
+    msg = JointTrajectory(joint_names=list(plant.joint_names), points=[
+        JointTrajectoryPoint(positions=[0.6, 0.0, 0.0], velocities=[0.0] * 3,
+                             time_from_start=Duration(sec=2, nanosec=0))])
+    traj._on_joint_trajectory(msg)
+    assert traj.held_at is None
+    for k in range(k0, k0 + 201):
+        traj.publish(k)
+    assert sent[k0 + 200][0] == pytest.approx([0.6, 0.0, 0.0], abs=1e-9)
+    assert sent[k0 + 100][0][0] < sent[k0][0][0]
+    traj.destroy_node()
+    with pytest.raises(ValueError, match=r"trajectory step starts outside platform3's limits: pose .* needs leg"):
+        TrajectoryNode(context=node.context, parameter_overrides=[
+            Parameter("robot", value="platform3"), Parameter("trajectory", value="step"),
+            Parameter("target", value=[0.95, 0.0, 0.0])])

@@ -23,11 +23,17 @@ unnamed ones held); ``header.stamp`` zero starts it at the reception (the next s
 publishes), a non-zero stamp is a time on the reference's axis (step · dt, the simulation time in
 lockstep). A malformed one (unknown joint, non-increasing times, NaN, sizes, beyond the robot's
 limits, …) is rejected with a logged reason and the previous reference continues.
+
+Limits: a source that starts outside the robot's limits (joint limits, platform3's leg range) is
+refused at start (exit 2); one that leaves them later (the built-in trajectories run for ever:
+T2 leaves platform3's workspace at about 25 s) is held at its last reachable pose, at rest, logged
+once and counted on /diagnostics, until a new joint_trajectory is accepted.
 """
 from __future__ import annotations
 
 import sys
 
+import numpy as np
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -63,6 +69,10 @@ class TrajectoryNode(Node):
                                         target=target or None, start_time=start)
         self.names = list(plant.joint_names)
         self.limits = plant_limits(plant)
+        reason = self.limits(self.reference(0.0)[0]) if self.limits else None
+        if reason:
+            raise ValueError(f"trajectory {name} starts outside {robot}'s limits: {reason}")
+        self.held_at = None                           # time at which the source left the limits
         self._previous, self._switch = None, 0.0      # the source before the last accepted trajectory
         self.last_step = -1                           # the newest step published
         self.last_state = -1                          # the newest state received (lockstep)
@@ -81,15 +91,44 @@ class TrajectoryNode(Node):
             self.create_timer(0.5, self._until_started)
         self.get_logger().info(f"{robot}: trajectory {name}, {self.n} joints, {self.mode}")
 
+    def rows(self, t: float) -> np.ndarray:
+        """The reference at t: the source's, or the one before the last switch for an earlier t."""
+        return self._previous(t) if self._previous is not None and t < self._switch else self.reference(t)
+
+    def _snapshot(self):
+        """The reference as it is now, as a function of t (kept as the one before a switch)."""
+        previous, switch, reference = self._previous, self._switch, self.reference
+        return lambda t: previous(t) if previous is not None and t < switch else reference(t)
+
     def publish(self, step: int):
         t = step * self.dt
-        rows = self._previous(t) if self._previous is not None and t < self._switch else self.reference(t)
+        rows = self.rows(t)
+        if self.limits is not None and self.held_at is None and (reason := self.limits(rows[0])):
+            rows = self._hold(step, reason)
         self.last_step = max(self.last_step, step)
         self._msg = array_message(REFERENCE, rows, stamp=(step, t), msg=self._msg)
         self.pub.publish(self._msg)
         self._js.header.stamp.sec, self._js.header.stamp.nanosec = time_stamp(t)
         self._js.position, self._js.velocity, self._js.effort = rows[0].tolist(), rows[1].tolist(), rows[2].tolist()
         self.pub_js.publish(self._js)
+
+    def _hold(self, step: int, reason: str) -> np.ndarray:
+        """The source has left the robot's limits at step (a built-in trajectory runs for ever: T2
+        leaves platform3's workspace at about 25 s): from then on the reference holds the last
+        reachable pose, at rest, until a new joint_trajectory is accepted — never a reference the
+        feedforward and the plant would refuse."""
+        t = step * self.dt
+        last = self.rows(max(0.0, t - self.dt))
+        held = np.zeros_like(last)
+        held[0] = last[0]
+        self._previous, self._switch = self._snapshot(), t
+        self.reference = lambda _t: held
+        self.held_at = t
+        self.health.count("reference held at the limits",
+                          f"the reference leaves the limits at t = {t:.6g} s ({reason}): holding the last "
+                          f"reachable pose {np.round(held[0], 6).tolist()} until a new joint_trajectory",
+                          always=True)
+        return held
 
     def _next_step(self) -> int:
         """The first step a trajectory received now can change: the one after the newest reference
@@ -100,11 +139,12 @@ class TrajectoryNode(Node):
         step = self._next_step()
         now = step * self.dt
         try:
-            spline = from_message(msg, self.names, now, self.reference(now), self.limits)
+            spline = from_message(msg, self.names, now, self.rows(now), self.limits)
         except TrajectoryError as exc:
             self.health.count("joint_trajectory rejected", str(exc), always=True)
             return
-        self._previous, self._switch, self.reference = self.reference, now, spline
+        self._previous, self._switch, self.reference = self._snapshot(), now, spline
+        self.held_at = None
         self.get_logger().info(f"joint_trajectory accepted: {len(msg.points)} points for {list(msg.joint_names)}, "
                                f"from step {step} (t = {now:.6g} s) to t = {spline.end:.6g} s")
 
