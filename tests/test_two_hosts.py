@@ -177,7 +177,11 @@ def test_realtime_link_cut_trips_the_watchdog_and_the_loop_resumes(hosts, tmp_pa
                              "-p", "frequency:=0.5"], env, tmp_path / "commander.log")
     procs = (plant, monitor, commander)
     try:
-        # wait for the loop: commands arriving on the plant's side at ≥ 500 packets/s
+        # wait for the monitor's states (its reader was once matched only after the cut, in CI:
+        # no state in the window before it) and for the loop: commands arriving on the plant's
+        # side at ≥ 500 packets/s
+        monitor.wait_for_output(lambda text: "states arriving" in text, 60, "the plant's states at the monitor",
+                                extra=lambda: plant.log())
         end = time.monotonic() + 60
         while True:
             a = hosts.counters("plant")["rx_packets"]
@@ -208,7 +212,9 @@ def test_realtime_link_cut_trips_the_watchdog_and_the_loop_resumes(hosts, tmp_pa
 
     def spool(a, b):
         inside = (states[:, 0] >= a) & (states[:, 0] < b)
-        assert inside.sum() > 0.5 * 1000 * (b - a), (a, b, inside.sum())      # the plant kept publishing
+        assert inside.sum() > 0.5 * 1000 * (b - a), (                           # the plant kept publishing
+            f"{inside.sum()} states in [{a - t_down:.3f}, {b - t_down:.3f}] s from the cut; the monitor's "
+            f"{len(states)} states span [{states[0, 0] - t_down:.3f}, {states[-1, 0] - t_down:.3f}] s")
         return states[inside, 2]
 
     assert count(t_down - 1.0, t_down) > 500                     # the loop ran at rate before the cut

@@ -27,6 +27,8 @@ def main():
 
     def on_state(raw):               # serialized: the arrival time costs µs, decoded at the end (a
         raw_states.append((time.monotonic(), raw))   # decoding callback lagged a loaded CI machine by > 0.5 s)
+        if len(raw_states) == 200:   # the test cuts the link only once it sees this
+            print("states arriving", flush=True)
 
     node.create_subscription(Float64MultiArray, "hydraulics/state", on_state, qos, raw=True)
     print("monitoring", flush=True)
