@@ -5,35 +5,16 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from rosbags.highlevel import AnyReader
-from rosbags.typesys import Stores, get_typestore
 
 from hydro_common.layout import HYDRAULICS
 
-
-def read_run(bag: Path):
-    """joint names, joint_states, hydraulics/state and desired_joint_states samples of a bag."""
-    joints, hyd, desired = [], [], {}
-    names = None
-    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
-        for conn, stamp, raw in reader.messages():
-            msg = reader.deserialize(raw, conn.msgtype)
-            leaf = conn.topic.rsplit("/", 1)[-1]
-            if leaf == "desired_joint_states":
-                t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-                desired[round(t * 1e6)] = np.array(msg.position)
-            elif leaf == "joint_states":
-                names = list(msg.name)
-                joints.append((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, np.array(msg.position),
-                               np.array(msg.velocity), np.array(msg.effort)))
-            elif conn.topic.endswith("hydraulics/state"):
-                (_, time), values = HYDRAULICS.read(msg)
-                hyd.append((time, HYDRAULICS.rows_by_name(values)))
-    return names, joints, hyd, desired
+from .timeline import read_run
 
 
 def report(bag: Path, out: Path) -> str:
-    names, joints, hyd, desired = read_run(bag)
+    run = read_run(bag)
+    names, joints, desired = run.names, run.joints, run.desired
+    hyd = [(t, HYDRAULICS.rows_by_name(values)) for t, values in run.hyd]
     if not joints:
         raise ValueError(f"{bag}: no joint_states messages")
     t = np.array([j[0] for j in joints])

@@ -8,6 +8,7 @@ its first value); a topic absent from the whole run stays NaN and its series is 
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -75,19 +76,36 @@ def _held(times: np.ndarray, stamped: dict, width: int) -> np.ndarray:
     return out
 
 
-def read_bag(path) -> Timeline:
-    """A bag recorded by ``hydro launch --record`` or ``hydro bag record`` (MCAP or sqlite3)."""
+@dataclass
+class BagRun:
+    """The plant-loop messages of a bag, as recorded (a lockstep re-send is there twice): joint
+    names; ``joints`` [(t, q, q̇, effort)] in bag order; ``hyd`` [(t, rows)] of hydraulics/state;
+    and by stamp (µs) the reference's q_d, desired_joint_states' positions and the valve commands."""
+    names: list | None = None
+    joints: list = field(default_factory=list)
+    hyd: list = field(default_factory=list)
+    ref: dict = field(default_factory=dict)
+    desired: dict = field(default_factory=dict)
+    cmd: dict = field(default_factory=dict)
+
+
+def _stamp(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def read_run(path) -> BagRun:
+    """Read a bag recorded by ``hydro launch --record`` or ``hydro bag record`` (MCAP or sqlite3;
+    any namespace): the one reader of ``hydro view`` and ``hydro report``. Messages the layouts
+    reject are skipped (the plant rejects them too)."""
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
 
     path = Path(path)
     if not path.exists():
         raise ModelError(f"{path}: no such bag")
-    joints, hyd, ref, cmd, desired = [], {}, {}, {}, {}
-    names = None
+    run = BagRun()
     try:
-        reader_cm = AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY))
-        with reader_cm as reader:
+        with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
             for conn, _, raw in reader.messages():
                 topic = conn.topic
                 leaf = topic.rsplit("/", 1)[-1]
@@ -97,39 +115,46 @@ def read_bag(path) -> Timeline:
                 msg = reader.deserialize(raw, conn.msgtype)
                 try:
                     if leaf == "joint_states":
-                        names = list(msg.name)
-                        joints.append((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9,
-                                       np.array(msg.position, dtype=float)))
+                        run.names = list(msg.name)
+                        run.joints.append((_stamp(msg), np.array(msg.position, dtype=float),
+                                           np.array(msg.velocity, dtype=float), np.array(msg.effort, dtype=float)))
                     elif leaf == "desired_joint_states":
-                        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-                        desired[round(t * 1e6)] = np.array(msg.position, dtype=float)
+                        run.desired[round(_stamp(msg) * 1e6)] = np.array(msg.position, dtype=float)
                     elif leaf == "reference":
                         (_, t), values = REFERENCE.read(msg)
-                        ref[round(t * 1e6)] = values[0].copy()
+                        run.ref[round(t * 1e6)] = values[0].copy()
                     elif leaf == "valve_command":
                         (_, t), values = VALVE_COMMAND.read(msg)
-                        cmd[round(t * 1e6)] = values.copy()
+                        run.cmd[round(t * 1e6)] = values.copy()
                     else:
                         (_, t), values = HYDRAULICS.read(msg)
-                        hyd[round(t * 1e6)] = values.copy()
+                        run.hyd.append((t, values.copy()))
                 except LayoutError:
-                    continue                     # the plant rejects these too; a view skips them
+                    continue
     except ModelError:
         raise
     except Exception as exc:                     # rosbags' own errors: not a bag, unknown storage
         raise ModelError(f"{path}: cannot read the bag ({exc})") from exc
-    if not joints:
+    return run
+
+
+def read_bag(path) -> Timeline:
+    """The :class:`Timeline` of a bag (:func:`read_run`), one sample per plant step."""
+    run = read_run(path)
+    if not run.joints:
         raise ModelError(f"{path}: no joint_states in the bag")
-    joints.sort(key=lambda s: s[0])
+    joints = sorted(run.joints, key=lambda s: s[0])
     t = np.array([s[0] for s in joints])
     keep = np.concatenate([[True], np.diff(t) > 0])          # a lockstep re-send repeats a state
     t = t[keep]
     q = np.array([s[1] for s, k in zip(joints, keep) if k])
+    hyd = {round(th * 1e6): rows for th, rows in run.hyd}
+    cmd = run.cmd
     n_act = len(next(iter(hyd.values()))[0]) if hyd else (len(next(iter(cmd.values()))) if cmd else 0)
-    arrays = {"q": q, "q_d": _held(t, ref or desired, q.shape[1]), "u": _held(t, cmd, n_act)}
+    arrays = {"q": q, "q_d": _held(t, run.ref or run.desired, q.shape[1]), "u": _held(t, cmd, n_act)}
     for r, name in enumerate(("p_a", "p_b", "spool", "length")):
         arrays[name] = _held(t, {k: v[r] for k, v in hyd.items()}, n_act)
-    return Timeline(names, [f"a{i + 1}" for i in range(n_act)], t, **arrays)
+    return Timeline(run.names, [f"a{i + 1}" for i in range(n_act)], t, **arrays)
 
 
 class LiveTimeline:
