@@ -325,24 +325,33 @@ def test_sqlite3_storage_and_play_options(launch, ros, domain_id, tmp_path):
     assert len(clocks) == len(got)                                  # a /clock before every message
 
 
-def test_launch_stops_cleanly_on_sigterm(tmp_path):
+@pytest.mark.parametrize("record", [False, True])
+def test_launch_stops_cleanly_on_sigterm(tmp_path, record):
     """`timeout`, a CI runner or systemd stop a launch with SIGTERM: the nodes are stopped and it
     says so, with no traceback (rclpy's own SIGTERM handler once shut the watcher's context down
-    under it: an ExternalShutdownException traceback)."""
+    under it: an ExternalShutdownException traceback). Recording, the signal comes while the plant
+    is still paused (the launcher waiting for the nodes and the recorder): it stops at once, with a
+    readable bag."""
     import signal
     import time
     logs = tmp_path / "logs"
+    extra = ["--record", str(tmp_path / "bag")] if record else []
     proc = subprocess.Popen([HYDRO, "launch", str(REPO / "config/scenarios/bench_step.yaml"), "--log-dir", str(logs),
-                             "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                             "--quiet", *extra], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     end = time.monotonic() + 60
-    while not (logs / "plant.log").exists() or "lockstep" not in (logs / "plant.log").read_text():
+    started = "paused at step 0" if record else "lockstep"
+    while not (logs / "plant.log").exists() or started not in (logs / "plant.log").read_text():
         assert time.monotonic() < end and proc.poll() is None, "the plant did not start"
-        time.sleep(0.2)
+        time.sleep(0.05)
     proc.send_signal(signal.SIGTERM)
     out, _ = proc.communicate(timeout=30)
     assert "stopped: SIGTERM" in out and "Traceback" not in out, out
     pg = subprocess.run(["pgrep", "-f", str(logs)], capture_output=True, text=True, timeout=30)
     assert pg.stdout.strip() == ""                                  # nothing left running
+    if record:
+        info = subprocess.run([HYDRO, "bag", "info", str(tmp_path / "bag")], capture_output=True, text=True,
+                              timeout=60)
+        assert info.returncode == 0 and "Messages:" in info.stdout, info.stdout + info.stderr
 
 
 def test_view_refuses_what_it_cannot_show_with_one_line(tmp_path):

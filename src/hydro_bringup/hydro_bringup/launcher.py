@@ -129,13 +129,13 @@ class Process:
         return self.proc.returncode
 
 
-def _wait_for_recorder(recorder, timeout=15.0, settle=1.0):
+def _wait_for_recorder(recorder, timeout=15.0, settle=1.0, cancelled=lambda: False):
     """Block until the recorder has subscribed to and matched every topic it sees, with no new
     topic for ``settle`` s — so the topics of the nodes up so far are recorded from their first
-    message. False at ``timeout``."""
+    message. False at ``timeout`` (or when ``cancelled()``: Ctrl-C meanwhile)."""
     end = time.monotonic() + timeout
     last_change, last_state = time.monotonic(), None
-    while time.monotonic() < end:
+    while time.monotonic() < end and not cancelled():
         lines = list(recorder.lines)
         recording = {l.split()[1] for l in lines if l.startswith("recording ")}
         matched = {l.split()[1] for l in lines if l.startswith("matched ")}
@@ -159,15 +159,15 @@ def _node_path(node: dict, namespace: str | None) -> tuple[str, str]:
     return node["name"], "/" + ns.strip("/")
 
 
-def _wait_for_nodes(watcher, nodes, namespace, procs, timeout=60.0) -> list[str]:
+def _wait_for_nodes(watcher, nodes, namespace, procs, timeout=60.0, cancelled=lambda: False) -> list[str]:
     """Block until every scenario node is in the graph with an endpoint of its own (a publisher or a
     subscription besides /rosout and /parameter_events: it has got through its constructor), or
-    its process has exited; returns the nodes still missing at ``timeout``."""
+    its process has exited, or ``cancelled()``; returns the nodes still missing then."""
     import rclpy
     builtin = {"/rosout", "/parameter_events"}
     missing = {_node_path(n, namespace) for n in nodes}
     end = time.monotonic() + timeout
-    while missing and time.monotonic() < end:
+    while missing and time.monotonic() < end and not cancelled():
         rclpy.spin_once(watcher, timeout_sec=0.05)
         present = set(watcher.get_node_names_and_namespaces())
         for name, ns in list(missing):
@@ -267,15 +267,16 @@ def launch(scenario: dict, duration: float | None = None, record: str | None = N
             if recorder is not None and node is scenario["nodes"][0] and not gated:
                 _wait_for_recorder(recorder)
         if gated:
-            missing = _wait_for_nodes(watcher, scenario["nodes"], namespace, procs)
-            if missing:
+            cancelled = lambda: bool(stopping)          # noqa: E731  (Ctrl-C while starting)
+            missing = _wait_for_nodes(watcher, scenario["nodes"], namespace, procs, cancelled=cancelled)
+            if missing and not stopping:
                 print(f"[hydro] warning: not up within 60 s: {', '.join(missing)}", file=sys.stderr)
-            if not _wait_for_recorder(recorder):
+            if not _wait_for_recorder(recorder, cancelled=cancelled) and not stopping:
                 print("[hydro] warning: the recorder had not matched every topic within 15 s", file=sys.stderr)
             for node in gated:
                 name, ns = _node_path(node, namespace)
-                if any(p.proc.poll() is not None for p in procs):
-                    break                # the main loop reports the dead node
+                if stopping or any(p.proc.poll() is not None for p in procs):
+                    break                # the main loop reports the dead node or the signal
                 error = _resume(watcher, f"{ns.rstrip('/')}/{name}")
                 if error:
                     print(f"[hydro] {error}", file=sys.stderr)
