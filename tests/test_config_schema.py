@@ -24,6 +24,7 @@ from hydro_control.base import GainError
 from hydro_control.registry import GAINS_FILES, read_gains_file
 from hydro_dynamics.eye_in_hand import load_vision_config
 from hydro_sim.hydraulics import HydraulicSystem
+from hydro_sim.mismatch import parse as mismatch_parse, read_named as mismatch_read
 from hydro_sim.plant import ActuatorBench, load_plant
 
 from conftest import REPO, spin_until
@@ -52,7 +53,8 @@ def robot_yaml(tmp_path, name, change):
 
 # -- every shipped file ---------------------------------------------------------------------------------
 READERS = {"robots": lambda p: read_description(str(p)), "scenarios": load_scenario,
-           "controllers": read_gains_file, "vision": load_vision_config}
+           "controllers": read_gains_file, "vision": load_vision_config,
+           "mismatch": lambda p: mismatch_parse(mismatch_read(p.stem))}
 
 
 def test_every_config_family_has_a_reader_that_validates():

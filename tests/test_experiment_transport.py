@@ -17,28 +17,34 @@ pytestmark = pytest.mark.timeout(600)
 HYDRO = str(PREFIX / "bin" / "hydro")
 
 
-@pytest.mark.parametrize("variant, every, strategy, duration, trajectory", [
-    ("platform3-thesis-valves", 10, "computed_force+mccpm", 0.5, "T1"),
-    ("platform3", 1, "velocity", 0.3, "T1"),
-    ("platform3", 10, "computed_force", 0.4, "surface"),     # with the milling disturbance
+@pytest.mark.parametrize("variant, every, strategy, duration, trajectory, mismatch, sensors", [
+    ("platform3-thesis-valves", 10, "computed_force+mccpm", 0.5, "T1", None, "ideal"),
+    ("platform3", 1, "velocity", 0.3, "T1", None, "ideal"),
+    ("platform3", 10, "computed_force", 0.4, "surface", None, "ideal"),     # with the milling disturbance
+    # the realistic rig: the machine differs from the model, quantised noisy lengths, no velocity
+    # sensors (estimated by the controller), the D/A and a 1 ms actuation delay; seeded noise
+    ("platform3-thesis-valves", 10, "computed_force", 0.4, "T1", "typical", "rig"),
 ])
-def test_dds_run_equals_the_in_process_run(variant, every, strategy, duration, trajectory):
+def test_dds_run_equals_the_in_process_run(variant, every, strategy, duration, trajectory, mismatch, sensors):
     scale = None
     if variant != "platform3":
         scale = float(np.mean(calibrate(X.make_plant("platform3"))["k1"])) / 1000.0 / X.THESIS_K1_MM
     model = X.make_plant(variant, valve_scale=scale)
-    cal = calibrate(model)
-    a, log_a = X.run_one(strategy, trajectory, every, duration, variant, scale, cal, model)
-    b, log_b = X.run_one(strategy, trajectory, every, duration, variant, scale, cal, model, transport=run_dds)
+    cal = calibrate(model, machine=X.machine_of(variant, scale, mismatch), sensors=sensors)
+    rig = dict(mismatch=mismatch, sensors=sensors, seed=5)
+    a, log_a = X.run_one(strategy, trajectory, every, duration, variant, scale, cal, model, **rig)
+    b, log_b = X.run_one(strategy, trajectory, every, duration, variant, scale, cal, model, transport=run_dds, **rig)
     assert a["disturbance"] == b["disturbance"] == X.DISTURBANCE.get(trajectory)
     assert log_a.keys() == log_b.keys()
     for key in log_a:
         assert log_a[key].shape == log_b[key].shape, key
-        assert np.array_equal(log_a[key], log_b[key]), (key, np.abs(log_a[key] - log_b[key]).max())
+        assert np.array_equal(log_a[key], log_b[key], equal_nan=True), (key, np.abs(log_a[key] - log_b[key]).max())
     assert b["transport"] == "dds" and a["transport"] == "in-process"
     for key in ("iae", "rms", "max_error", "rho", "saturation_fraction", "contour_iae_mm_s"):
         assert a[key] == b[key], key
     assert np.ptp(log_a["volts"]) > 0.1                      # the controller did act
+    if sensors != "ideal":      # the controller saw the sensors, the metrics are of the truth
+        assert np.all(np.isnan(log_a["qd"])) and not np.array_equal(log_a["length"], log_a["length_true"])
 
 
 def test_cli_short_experiment_both_ways(tmp_path):

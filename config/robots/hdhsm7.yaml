@@ -120,3 +120,20 @@ hydraulics:
          relief: {cracking_pressure: 2.8e7, pressure_rise: 1.0e6, rated_flow: 7.0e-4},
          valve: {rated_flow: 7.0e-4, rated_pressure_drop: 3.5e6, input_range: 10.0,
                  dynamics: {order: 2, omega_n: 250.0, zeta: 0.7}}}
+# Sensors (hydro_sim.sensors; `ideal`, the exact plant outputs, is built in). `rig`: what a heavy-duty
+# machine of this class carries (seed 000 describes no rig; every number ASSUMED): 16-bit absolute
+# encoders on the revolute joints and motors (2π/65536 = 95.9 µrad), magnetostrictive length
+# transducers of 10 µm on the cylinders and telescopes, no velocity sensors (estimated from the
+# positions: hydro_control.estimation), 400 bar chamber transducers with 1 bar noise and 1 kHz
+# bandwidth, one 1 ms step of bus delay on the measurements.
+sensors:
+  rig:
+    source: "ASSUMED: 16-bit encoders, 10 µm length transducers, 1 bar pressure noise, 1 ms delay"
+    revolute: {resolution: 9.587e-5}
+    motor: {resolution: 9.587e-5}
+    prismatic: {resolution: 1.0e-5}
+    cylinder: {resolution: 1.0e-5}
+    joint_velocity: {measured: false}
+    actuator_velocity: {measured: false}
+    pressure: {noise: 1.0e+5, bandwidth: 1000.0, range: [0.0, 4.0e+7]}
+    measurement_delay: 1

@@ -53,3 +53,23 @@ hydraulics:
               dynamics: {order: 1, time_constant: 0.0016}}
     leg2: *leg
     leg3: *leg
+# Sensors (hydro_sim.sensors; `ideal`, the exact plant outputs, is built in). `rig`: the thesis rig
+# of §4.1 — piston lengths from potentiometer scales read by a PCI-9111 A/D card, the valves driven
+# by an ACL-6128 D/A card, controller sampling 10 ms (the experiments' `every`), no velocity, pressure
+# or spool sensors (velocities are estimated from the lengths: hydro_control.estimation).
+# ASSUMED (the thesis gives no numbers): 12-bit conversion over the 400 mm stroke (0.0977 mm per
+# count), 0.05 mm of potentiometer noise, the D/A's 12 bits over ±10 V (4.88 mV), one 1 ms step of
+# conversion and computation delay before the valves; the pose (z, α, β) — forward kinematics of the
+# lengths on the rig — read with the same resolution in z and 0.12 mrad noise in α, β.
+sensors:
+  rig:
+    source: "seed 001 §4.1 (potentiometers, PCI-9111 A/D, ACL-6128 D/A); resolutions and noise ASSUMED"
+    cylinder: {resolution: 9.77e-5, noise: 5.0e-5}
+    prismatic: {resolution: 9.77e-5, noise: 5.0e-5}
+    revolute: {noise: 1.2e-4}
+    joint_velocity: {measured: false}
+    actuator_velocity: {measured: false}
+    pressure: {measured: false}
+    spool_measured: false
+    valve: {resolution: 4.88e-3}
+    actuation_delay: 1

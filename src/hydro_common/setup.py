@@ -8,5 +8,5 @@ from hydro_setup import ament_python_package  # noqa: E402
 
 ament_python_package(
     HERE,
-    config=["robots", "vision", "dds"],
+    config=["robots", "vision", "dds", "mismatch"],
 )

@@ -7,6 +7,7 @@
   hydro bag record -o DIR (-a | TOPICS...) [--storage mcap|sqlite3] | info DIR | play DIR [--rate R] [--loop] [--topics ...] [--clock]
   hydro report BAG --out DIR                       results table and plots of a recorded run
   hydro experiment NAME [--out DIR] [--short] [--transport inprocess|dds] [--only GLOB]
+                  [--mismatch SET|key=value,…] [--sensors ideal|rig] [--seed N]
                                                    the seeds' experiments (hydro_control, hydro_studies)
   hydro view [BAG] [--robot R] [--port P]          a web page of the machine and its signals: a bag
                                                    replayed with a time slider, or live from the topics
@@ -92,6 +93,12 @@ def build_parser():
                    help="in-process controller classes (default), or the plant, trajectory, feedforward and "
                         "controller nodes as processes over DDS in lockstep (the same logs)")
     p.add_argument("--only", default=None, help="glob over the run labels, e.g. 'platform3/T1/10/*'")
+    p.add_argument("--mismatch", default=None,
+                   help="how the machine differs from the controllers' model: a config/mismatch set (typical) "
+                        "or key=value,… (bulk_modulus=-30%%,friction=x2); default none")
+    p.add_argument("--sensors", default=None,
+                   help="the machine's sensor set: ideal (exact, the default) or one of the robot YAML's (rig)")
+    p.add_argument("--seed", type=int, default=0, help="the sensors' noise seed")
     p = sub.add_parser("view", help="web page of the machine in 3D and its signals (a bag, or live)")
     p.add_argument("bag", nargs="?", help="bag folder to replay (omit: live from the running nodes)")
     p.add_argument("--robot", default="", help="config/robots name (default: found from the joint names)")
@@ -170,9 +177,35 @@ def cmd_experiment(args) -> int:
             print(f"hydro experiment: {args.name} does not select runs (--only)", file=sys.stderr)
             return 2
         options["only"] = args.only
+    for key in ("mismatch", "sensors"):
+        if getattr(args, key) is not None:
+            if key not in accepted:
+                print(f"hydro experiment: {args.name} does not take --{key}", file=sys.stderr)
+                return 2
+            options[key] = getattr(args, key)
+    if options.get("sensors") and "seed" in accepted:
+        options["seed"] = args.seed
+    if options.get("mismatch"):
+        from hydro_common.errors import ModelError
+        from hydro_sim.mismatch import parse
+        try:
+            parse(options["mismatch"], "--mismatch")
+        except ModelError as exc:
+            print(f"hydro experiment: {exc}", file=sys.stderr)
+            return 2
     out = Path(args.out or f"results/{args.name}")
-    runs = module.run(out, args.short, **options)
-    print(f"{len(runs)} runs; wrote {out}/metrics.json")
+    try:
+        runs = module.run(out, args.short, **options)
+    except LookupError as exc:          # --only matching nothing, an unknown sensor set
+        print(f"hydro experiment: {exc.args[0]}", file=sys.stderr)
+        return 2
+    table = sorted(out.glob("*.md"))
+    for md in table:
+        print(md.read_text())
+    files = sorted(p for p in out.rglob("*") if p.is_file())
+    series = [p for p in files if p.parent.name == "series"]
+    print(f"{len(runs)} runs; wrote {out}/: " + ", ".join(p.name for p in files if p.parent == out)
+          + (f"; {len(series)} time series in {out}/series/" if series else ""))
     return 0
 
 

@@ -69,6 +69,11 @@ def scenario_nodes(spec: RunSpec, directory: Path, needs_feedforward: bool, time
     initial = [float(x) for x in spec.initial]
     plant = {"robot": robot, "rate": rate, "mode": "lockstep", "max_steps": int(spec.steps),
              "lockstep_timeout": float(timeout), "disturbance": spec.disturbance or ""}
+    if spec.mismatch:                  # the machine only: the other nodes load the nominal model
+        from hydro_sim.mismatch import as_text, parse
+        plant["mismatch"] = as_text(parse(spec.mismatch))
+    if spec.sensors and spec.sensors != "ideal":
+        plant["sensors"], plant["seed"] = spec.sensors, int(spec.seed)
     trajectory = {"robot": robot, "trajectory": spec.trajectory, "rate": rate, "mode": "lockstep"}
     if initial:
         plant["initial_positions"] = trajectory["initial_positions"] = initial
@@ -94,6 +99,8 @@ def run_dds(spec: RunSpec, plant=None, model=None, log_dir=None, timeout: float 
     command prefix per node name that runs it elsewhere — ``{"plant": ["ip", "netns", "exec", "A"]}``
     (tests/test_two_hosts.py: plant and controller side in two network namespaces), or an ``ssh``
     command line; the prefix must keep the node's process id (exec) so that stopping it works."""
+    from sensor_msgs.msg import JointState
+
     from hydro_control.registry import controller_class
     from hydro_sim.plant import load_plant
 
@@ -102,8 +109,14 @@ def run_dds(spec: RunSpec, plant=None, model=None, log_dir=None, timeout: float 
     needs_ff = controller_class(spec.controller).needs_feedforward
     work = Path(log_dir) if log_dir else Path(tempfile.mkdtemp(prefix="hydro-dds-"))
     work.mkdir(parents=True, exist_ok=True)
+    ideal = not spec.sensors or spec.sensors == "ideal"
+    truth = () if ideal else (
+        ("truth_states", "ground_truth/hydraulics/state", lambda m: by_step(HYDRAULICS.read(m, n_act))),
+        ("truth_joints", "ground_truth/joint_states", lambda m: (
+            int(round((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9) / spec.dt)),
+            (np.array(m.position, dtype=float), np.array(m.velocity, dtype=float))), JointState))
     got = record_lockstep(scenario_nodes(spec, work, needs_ff, step_timeout), spec.steps, work, n_act, nq,
-                          spec.dt, timeout, hosts)
+                          spec.dt, timeout, hosts, extra=truth)
     states, joints, commands, refs = got["states"], got["joints"], got["commands"], got["refs"]
     steps = range(spec.steps)
     log = RunLog()
@@ -115,6 +128,12 @@ def run_dds(spec: RunSpec, plant=None, model=None, log_dir=None, timeout: float 
         log.t.append(t), log.q.append(q), log.qd.append(qd), log.q_ref.append(ref[0].copy())
         log.length.append(rows["length"]), log.length_ref.append(length_ref), log.volts.append(commands[k])
         log.p_a.append(rows["p_a"]), log.p_b.append(rows["p_b"])
+        if ideal:
+            log.q_true.append(q), log.qd_true.append(qd), log.length_true.append(rows["length"])
+        else:
+            tq, tqd = got["truth_joints"][k]
+            log.q_true.append(tq), log.qd_true.append(tqd)
+            log.length_true.append(HYDRAULICS.rows_by_name(got["truth_states"][k])["length"])
     return log.arrays()
 
 
@@ -133,7 +152,7 @@ def record_lockstep(nodes: list[dict], steps: int, work: Path, n_act: int, nq: i
     record the lockstep loop by step until the plant exits: ``states`` {k: (t, rows)}, ``joints``
     {k: (q, q̇)}, ``commands`` {k: volts}, ``refs`` {k: rows}, each complete for every step (else a
     TransportError naming what is missing), plus one dict per ``extra`` stream
-    (name, topic, read(msg) → (step, value)), transient-local like the computed streams. The node
+    (name, topic, read(msg) → (step, value)[, message type]), transient-local like the computed streams. The node
     processes are always stopped; SIGTERM stops them too."""
     import rclpy
     from rclpy.node import Node
@@ -145,7 +164,7 @@ def record_lockstep(nodes: list[dict], steps: int, work: Path, n_act: int, nq: i
 
     domain = private_domain()
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
-    got = {"states": {}, "joints": {}, "commands": {}, "refs": {}, **{name: {} for name, _, _ in extra}}
+    got = {"states": {}, "joints": {}, "commands": {}, "refs": {}, **{name: {} for name, *_ in extra}}
     volatile = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     history = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     context = rclpy.Context()
@@ -160,7 +179,8 @@ def record_lockstep(nodes: list[dict], steps: int, work: Path, n_act: int, nq: i
 
     def on_joints(msg):
         step = int(round((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9) / dt))
-        got["joints"][step] = (np.array(msg.position, dtype=float), np.array(msg.velocity, dtype=float))
+        qd = np.array(msg.velocity, dtype=float)
+        got["joints"][step] = (np.array(msg.position, dtype=float), qd if qd.size else np.full(nq, np.nan))
 
     def keep(name, read):
         def on_message(msg):
@@ -172,8 +192,8 @@ def record_lockstep(nodes: list[dict], steps: int, work: Path, n_act: int, nq: i
     node.create_subscription(JointState, "joint_states", on_joints, volatile)
     streams = [("commands", "valve_command", lambda m: by_step(VALVE_COMMAND.read(m, n_act))),
                ("refs", "reference", lambda m: by_step(REFERENCE.read(m, nq))), *extra]
-    for name, topic, read in streams:
-        node.create_subscription(Float64MultiArray, topic, keep(name, read), history)
+    for name, topic, read, *kind in streams:           # (…, message type) when not Float64MultiArray
+        node.create_subscription(kind[0] if kind else Float64MultiArray, topic, keep(name, read), history)
     procs: list[Process] = []
     terminate_cleanly()
 

@@ -255,6 +255,54 @@ class Hydraulics(Schema):
     actuators: dict[str, Actuator] = field(desc="one entry per actuator, by name")
 
 
+
+# -- sensors (hydro_sim.sensors) ------------------------------------------------------------------------
+class PositionSensor(Schema):
+    """A position transducer: offset, white Gaussian noise, then quantisation to its resolution."""
+    resolution: Number = field(0.0, ge=0, unit="m or rad", desc="quantisation step, one count (0: none)")
+    noise: Number = field(0.0, ge=0, unit="m or rad", desc="σ of white Gaussian noise per sample")
+    offset: Number = field(0.0, unit="m or rad", desc="constant calibration offset added to the reading")
+
+
+class VelocitySensor(Schema):
+    """A velocity measurement, or none (the controller then estimates it: hydro_control.estimation)."""
+    measured: bool = field(True, desc="false: no velocity sensor, the reading is NaN (joint_states: empty)")
+    noise: Number = field(0.0, ge=0, unit="m/s or rad/s", desc="σ of white Gaussian noise per sample")
+
+
+class PressureSensor(Schema):
+    """A pressure transducer: first-order bandwidth, noise, quantisation, range (clipped)."""
+    measured: bool = field(True, desc="false: no transducer, the reading is NaN")
+    bandwidth: Number = field(0.0, ge=0, unit="Hz", desc="first-order −3 dB bandwidth (0: ideal)")
+    noise: Number = field(0.0, ge=0, unit="Pa", desc="σ of white Gaussian noise per sample")
+    resolution: Number = field(0.0, ge=0, unit="Pa", desc="quantisation step (0: none)")
+    range: Vector(2) = field(None, unit="Pa abs", default_doc="unlimited", desc="[min, max] the reading is clipped to")
+
+
+class ValveElectronics(Schema):
+    """The command path to the valve: D/A resolution, electronic deadband, hysteresis (play)."""
+    resolution: Number = field(0.0, ge=0, unit="V", desc="D/A quantisation step of the command (0: none)")
+    deadband: Number = field(0.0, ge=0, unit="V", desc="|u| below it gives 0 V at the valve")
+    hysteresis: Number = field(0.0, ge=0, unit="V", desc="width of the play (backlash) operator on the command")
+
+
+class SensorSet(Schema):
+    """One named set of a machine's sensors and delays (hydro_sim.sensors; ``ideal`` is built in)."""
+    source: str = field(None, default_doc="—", desc="where the numbers come from")
+    revolute: PositionSensor = field(PositionSensor(), desc="revolute joints' position sensors (rad)")
+    prismatic: PositionSensor = field(PositionSensor(), desc="prismatic joints' position sensors (m)")
+    cylinder: PositionSensor = field(PositionSensor(), desc="cylinders' position (length) sensors (m)")
+    motor: PositionSensor = field(PositionSensor(), desc="motors' angle sensors (rad)")
+    joint_velocity: VelocitySensor = field(VelocitySensor(), desc="joint velocities (joint_states)")
+    actuator_velocity: VelocitySensor = field(VelocitySensor(), desc="actuator velocities (hydraulics/state)")
+    pressure: PressureSensor = field(PressureSensor(), desc="chamber pressure transducers")
+    spool: PositionSensor = field(PositionSensor(), desc="spool position (normalised −1 … 1)")
+    spool_measured: bool = field(True, desc="false: no spool position feedback, the reading is NaN")
+    valve: ValveElectronics = field(ValveElectronics(), desc="the command path to the valves")
+    measurement_delay: int = field(0, ge=0, unit="plant steps", desc="a published state is this many steps old")
+    actuation_delay: int = field(0, ge=0, unit="plant steps", desc="a command reaches the valve this many steps late")
+
+
 # -- bodies ---------------------------------------------------------------------------------------------
 class CylinderShape(Schema):
     """A solid cylinder's inertia."""
@@ -414,6 +462,7 @@ class SerialRobot(Schema):
     actuators: list[RobotActuator] = field(desc="one per joint")
     drives: dict[str, Drive] = field({}, desc="named STEP drive sets (trajectories)")
     hydraulics: Hydraulics = field(None, default_doc="none (not a plant)", desc="the hydraulic actuators")
+    sensors: dict[str, SensorSet] = field({}, desc="named sensor sets of the machine (hydro_sim.sensors; 'ideal' built in)")
 
 
 # -- parallel platform --------------------------------------------------------------------------------------
@@ -468,6 +517,7 @@ class Platform(Schema):
     payload: Payload = field(None, default_doc="none", desc="default payload")
     hydraulics: Hydraulics = field(None, default_doc="none (not a plant)",
                                    desc="the leg cylinders, actuators leg1, leg2, leg3")
+    sensors: dict[str, SensorSet] = field({}, desc="named sensor sets of the machine (hydro_sim.sensors; 'ideal' built in)")
 
 
 # -- actuator bench -----------------------------------------------------------------------------------------
@@ -499,6 +549,7 @@ class Bench(Schema):
     source: str = field(None, default_doc="—", desc="where the numbers come from")
     bench: BenchMechanics = field(desc="the mechanics")
     hydraulics: Hydraulics = field(desc="exactly one actuator")
+    sensors: dict[str, SensorSet] = field({}, desc="named sensor sets of the machine (hydro_sim.sensors; 'ideal' built in)")
 
 
 #: top-level ``type`` → schema

@@ -48,6 +48,8 @@ class ArrayLayout:
     rows: tuple[int, ...] = ()
     row_names: tuple[str, ...] = ()
     stamped: bool = False
+    #: rows that may hold NaN: "not measured" (a machine without that sensor, hydro_sim.sensors)
+    nan_rows: tuple[str, ...] = ()
 
     @property
     def offset(self) -> int:
@@ -88,7 +90,7 @@ class ArrayLayout:
             if size is None:
                 size = _declared(dims, 1)
             values = read_matrix(dims, data, data_offset, self.labels[0], self.rows or None,
-                                 self.labels[1], size)
+                                 self.labels[1], size, [self.row_names.index(r) for r in self.nan_rows])
         else:
             if size is None:
                 size = _declared(dims, 0)
@@ -119,7 +121,8 @@ REFERENCE = ArrayLayout("reference", ("derivative", "joint"), rows=(3, 4),
 FEEDFORWARD = ArrayLayout("feedforward", ("effort", "joint"), rows=(2,),
                           row_names=("joint_effort", "actuator_effort"), stamped=True)
 HYDRAULICS = ArrayLayout("hydraulics/state", ("quantity", "actuator"), rows=(5,),
-                         row_names=("p_a", "p_b", "spool", "length", "velocity"), stamped=True)
+                         row_names=("p_a", "p_b", "spool", "length", "velocity"), stamped=True,
+                         nan_rows=("p_a", "p_b", "spool", "velocity"))   # NaN: the machine has no such sensor
 VALVE_COMMAND = ArrayLayout("valve_command", ("actuator",), stamped=True)
 # the true target position (x, y, z m, base frame) of a camera frame, stamped with its plant step
 CAMERA_TARGET = ArrayLayout("camera/target", ("position",), stamped=True)
@@ -132,9 +135,10 @@ VISION_TARGET = ArrayLayout("vision/target", ("position",), stamped=True)
 
 # -- the checks ------------------------------------------------------------------------------------
 def read_matrix(dims, data, data_offset: int, row_label: str, rows_allowed, col_label: str,
-                cols: int) -> np.ndarray:
+                cols: int, nan_rows=()) -> np.ndarray:
     """Check a labelled row-major layout and return the (rows, cols) matrix; raise LayoutError with
-    the reason. ``dims`` is any sequence of objects with ``label``, ``size`` and ``stride``."""
+    the reason. ``dims`` is any sequence of objects with ``label``, ``size`` and ``stride``;
+    ``nan_rows``: indices of rows where NaN means "not measured" (never ±inf)."""
     if len(dims) != 2:
         raise LayoutError(f"expected 2 layout dimensions ({row_label} × {col_label}), got {len(dims)}")
     d0, d1 = dims
@@ -155,7 +159,10 @@ def read_matrix(dims, data, data_offset: int, row_label: str, rows_allowed, col_
                           f"{rows}×{cols} = {data_offset + rows * cols}")
     matrix = values[data_offset:].reshape(rows, cols)
     if not np.all(np.isfinite(matrix)):
-        raise LayoutError("data contains NaN or infinite values")
+        bad = ~np.isfinite(matrix)
+        bad[[i for i in nan_rows if i < rows]] &= ~np.isnan(matrix[[i for i in nan_rows if i < rows]])
+        if bad.any():
+            raise LayoutError("data contains NaN or infinite values")
     return matrix
 
 

@@ -227,9 +227,9 @@ def as_floats(size: int | None = None, allow_empty: bool = True):
     return check
 
 
-def _non_finite(msg) -> str | None:
+def _non_finite(msg, allow_nan: bool = False) -> str | None:
     """The first field of a message holding a non-finite number (Float64MultiArray.data, JointState
-    position/velocity/effort), or None."""
+    position/velocity/effort), or None; ``allow_nan``: only ±inf counts (NaN: not measured)."""
     for field in ("data", "position", "velocity", "effort"):
         values = getattr(msg, field, None)
         if values is None or len(values) == 0:
@@ -237,8 +237,10 @@ def _non_finite(msg) -> str | None:
         # rclpy holds sequence<double> as array('d'): a view, no copy, on the 1 kHz path
         arr = np.frombuffer(values, dtype=float) if isinstance(values, array.array) else np.asarray(values, float)
         if not np.all(np.isfinite(arr)):
-            bad = int(np.flatnonzero(~np.isfinite(arr))[0])
-            return f"{field}[{bad}] = {arr[bad]}"
+            mask = np.isinf(arr) if allow_nan else ~np.isfinite(arr)
+            if mask.any():
+                bad = int(np.flatnonzero(mask)[0])
+                return f"{field}[{bad}] = {arr[bad]}"
     return None
 
 
@@ -246,15 +248,16 @@ class CheckedPublisher:
     """An rclpy publisher that drops (and reports through its :class:`Health`) any message holding a
     non-finite number: the contract (docs/topics.md) says every published value is finite."""
 
-    def __init__(self, health: "Health", msg_type, topic: str, qos):
+    def __init__(self, health: "Health", msg_type, topic: str, qos, allow_nan: bool = False):
         self.health = health
+        self.allow_nan = allow_nan
         self.publisher = health.node.create_publisher(msg_type, topic, qos)
         self.topic = topic
         self.published = 0
         health.publishers.append(self)
 
     def publish(self, msg) -> bool:
-        bad = _non_finite(msg)
+        bad = _non_finite(msg, self.allow_nan)
         if bad is not None:
             self.health.count(f"{self.topic} not published", f"non-finite output {bad}")
             return False
@@ -306,8 +309,10 @@ class Health:
             getattr(self.node.get_logger(), level)(what)
             self._last_log[kind] = now
 
-    def publisher(self, msg_type, topic: str, qos) -> CheckedPublisher:
-        return CheckedPublisher(self, msg_type, topic, qos)
+    def publisher(self, msg_type, topic: str, qos, allow_nan: bool = False) -> CheckedPublisher:
+        """A publisher that drops non-finite messages; ``allow_nan``: NaN passes (a layout's
+        ``nan_rows``: not measured), ±inf does not."""
+        return CheckedPublisher(self, msg_type, topic, qos, allow_nan)
 
     def publish_diagnostics(self) -> None:
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue

@@ -22,6 +22,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .estimation import DEFAULT_TIME_CONSTANT, VelocityEstimator
+
 
 @dataclass
 class Measurement:
@@ -37,8 +39,12 @@ class Measurement:
     @classmethod
     def from_plant(cls, plant) -> "Measurement":
         """The measurement an in-process run reads off a plant (what the plant node publishes)."""
-        o = plant.outputs()
-        return cls(plant.t, o.q, o.qd, o.p_a, o.p_b, o.spool, o.length, o.velocity)
+        return cls.from_outputs(plant.t, plant.outputs())
+
+    @classmethod
+    def from_outputs(cls, t: float, o) -> "Measurement":
+        """The measurement of a reading (hydro_sim.plant.PlantOutputs, e.g. hydro_sim.sensors.Machine.measure)."""
+        return cls(t, o.q, o.qd, o.p_a, o.p_b, o.spool, o.length, o.velocity)
 
 
 class GainError(ValueError):
@@ -105,3 +111,18 @@ class Controller:
 
     def update(self, measurement: Measurement, reference=None, feedforward=None) -> np.ndarray:
         raise NotImplementedError
+
+    #: s, T_f of the velocity estimator used where the machine measures no velocity
+    velocity_filter = None
+
+    def control(self, measurement: Measurement, reference=None, feedforward=None) -> np.ndarray:
+        """One control step as the node and the runner take it: the velocities the machine does not
+        measure (NaN) estimated from the positions (hydro_control.estimation), then :meth:`update`."""
+        est = self.__dict__.get("_estimator")
+        if est is None:
+            est = self._estimator = VelocityEstimator(self.dt, self.velocity_filter or DEFAULT_TIME_CONSTANT)
+        return self.update(est(measurement), reference, feedforward)
+
+    def reset_estimator(self) -> None:
+        if "_estimator" in self.__dict__:
+            self._estimator.reset()

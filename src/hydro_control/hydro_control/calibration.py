@@ -21,6 +21,13 @@ own hydraulics:
 * **k2**: steady velocity with load forces F ∈ {100, 200, 300} N (the platform's leg-force range),
   the same volts; k2 = least squares of u − k1·v = k2·F (eq. 4.1) over all samples.
 
+**On the machine**: the benches are built from the *machine's* description (``machine``: the
+robot's description with its mismatch applied, hydro_sim.mismatch.machine_description) and read
+through the machine's sensors (``sensors``: a set of its YAML, e.g. the thesis rig's
+potentiometers), as the thesis calibrated its rig: the velocity is the measured piston travel over
+the averaging window divided by its duration — never the simulator's exact state. The nominal
+``model`` only gives the grid (volts, loads) and the bench's moving mass.
+
 A k2 "at zero velocity" (the volts that hold a load at rest) is ≈ 0 on this plant: a critically
 lapped valve with almost no leakage holds any load at u ≈ 0 (the chamber pressures adjust), so
 the loaded-motion k2 — the load's effect on the pressure drops across the metering edges, Merritt's
@@ -57,13 +64,15 @@ def bench_mass(model, i: int, frequency: float = BENCH_FREQUENCY) -> float:
     return float(k_h / (2.0 * np.pi * frequency) ** 2)
 
 
-def actuator_bench(model, i: int, load: float = 0.0, mass: float | None = None, x0: float = 0.05):
-    """A single-actuator bench of the plant model's actuator i (0-based): its actuator YAML, the
-    model's fluid and supply, a moving mass (platform: the piston plus a third of platform and
-    payload; serial arm: :func:`bench_mass`) and a constant load force or torque opposing extension."""
+def actuator_bench(model, i: int, load: float = 0.0, mass: float | None = None, x0: float = 0.05,
+                   machine: dict | None = None):
+    """A single-actuator bench of actuator i (0-based): the actuator YAML, fluid, supply and sensor
+    sets of ``machine`` (a description; default the model's own), a moving mass (platform: the
+    piston plus a third of the model's platform and payload; serial arm: :func:`bench_mass`) and a
+    constant load force or torque opposing extension."""
     from hydro_sim.plant import ActuatorBench
 
-    desc = _description(model)
+    desc = _description(model) if machine is None else machine
     hyd = desc["hydraulics"]
     name = model.hyd.names[i]
     if mass is None:
@@ -80,6 +89,8 @@ def actuator_bench(model, i: int, load: float = 0.0, mass: float | None = None, 
         "hydraulics": {"fluid": copy.deepcopy(hyd.get("fluid")), "supply": copy.deepcopy(hyd.get("supply")),
                        "actuators": {name: copy.deepcopy(hyd["actuators"][name])}},
     }
+    if desc.get("sensors"):
+        bench_desc["sensors"] = copy.deepcopy(desc["sensors"])
     return ActuatorBench(bench_desc, dt=model.dt)
 
 
@@ -88,18 +99,25 @@ def leg_bench(model, leg: int, load: float = 0.0, mass: float | None = None, x0:
     return actuator_bench(model, leg, load, mass, x0)
 
 
-def steady_velocity(bench, volts: float, x0: float, settle: float = SETTLE, window: float = WINDOW) -> float:
-    """Mean piston velocity over ``window`` after ``settle`` s at constant valve volts from rest at x0."""
+def steady_velocity(bench, volts: float, x0: float, settle: float = SETTLE, window: float = WINDOW,
+                    sensors: str | None = None) -> float:
+    """Mean piston velocity over ``window`` after ``settle`` s at constant valve volts from rest at
+    x0: the measured travel over the window / its duration, read through the bench's sensor set
+    ``sensors`` (hydro_sim.sensors.Machine; None: exact positions)."""
+    from hydro_sim.sensors import Machine
+
     bench.reset(x0, 0.0)
+    rig = Machine(bench, sensors)
     n_settle = int(round(settle / bench.dt))
     n_win = int(round(window / bench.dt))
-    v = []
     cmd = np.array([volts])
+    start = None
     for k in range(n_settle + n_win):
-        bench.step(cmd)
-        if k >= n_settle:
-            v.append(bench.y[1])
-    return float(np.mean(v))
+        if k == n_settle:
+            start = float(rig.measure().position[0])
+        rig.set_valves(cmd)
+        rig.step()
+    return (float(rig.measure().position[0]) - start) / (n_win * bench.dt)
 
 
 def default_grid(model, i: int):
@@ -114,7 +132,8 @@ def default_grid(model, i: int):
     return volts, tuple(stall * f for f in (0.1, 0.2, 0.3))
 
 
-def calibrate_leg(model, leg: int, volts=None, loads=None) -> dict:
+def calibrate_leg(model, leg: int, volts=None, loads=None, machine: dict | None = None,
+                  sensors: str | None = None) -> dict:
     """k1, k2 of one actuator (a platform leg, or a serial arm's cylinder or motor) with the samples
     they were fitted to. A cylinder starts at 5 % (extending) or 95 % (retracting) of its stroke."""
     a = model.hyd.params[leg]
@@ -126,8 +145,9 @@ def calibrate_leg(model, leg: int, volts=None, loads=None) -> dict:
     grid = np.concatenate([volts, -volts])
 
     def run(load):
-        bench = actuator_bench(model, leg, load)
-        return np.array([steady_velocity(bench, u, (0.05 if u > 0 else 0.95) * stroke) for u in grid])
+        bench = actuator_bench(model, leg, load, machine=machine)
+        return np.array([steady_velocity(bench, u, (0.05 if u > 0 else 0.95) * stroke, sensors=sensors)
+                         for u in grid])
 
     v0 = run(0.0)
     k1 = float(grid @ v0 / (v0 @ v0))
@@ -138,26 +158,33 @@ def calibrate_leg(model, leg: int, volts=None, loads=None) -> dict:
     for f in loads:
         v = run(f)
         us.append(grid), vs.append(v), fs.append(np.full(grid.size, f))
-    us, vs, fs = (np.concatenate(x) for x in (us, vs, fs))
+    us, vs, fs = (np.concatenate(x) if x else np.zeros(0) for x in (us, vs, fs))
     resid = us - k1 * vs
     k2 = float(resid @ fs / (fs @ fs)) if len(loads) else 0.0
     return {"k1": k1, "k2": k2, "k1_extend": k1_ext, "k1_retract": k1_ret, "volts": grid, "velocity": v0,
             "loaded": {"volts": us, "velocity": vs, "load": fs}}
 
 
-def calibrate(model, volts=None, loads=None, cache: bool = True) -> dict:
-    """k1 (V per m/s or rad/s) and k2 (V per N or N·m) per actuator of a plant model (the platform's
-    legs, or every cylinder and motor of a serial arm, each on its bench): arrays under 'k1', 'k2',
-    the per-actuator details under 'legs'. Results are cached per model object."""
+def calibrate(model, volts=None, loads=None, cache: bool = True, machine=None, sensors: str | None = None) -> dict:
+    """k1 (V per m/s or rad/s) and k2 (V per N or N·m) per actuator (the platform's legs, or every
+    cylinder and motor of a serial arm, each on its bench): arrays under 'k1', 'k2', the
+    per-actuator details under 'legs'. ``machine``: the description (or (path, description)) of the
+    machine the benches are built from (default the model's); ``sensors``: its sensor set the
+    velocities are measured through. Results are cached per model object, machine and sensors."""
+    import json
+
+    if isinstance(machine, tuple):
+        machine = machine[1]
     if not hasattr(model, "platform") and not hasattr(model, "robot"):
         raise TypeError(f"calibration: needs a platform or serial-arm plant, got {type(model).__name__}")
     # cached on the model object itself: a cache keyed by id(model) handed a new model the result of
     # a collected one whose id it reused (seen: a controller calibrated for another plant variant)
     store = model.__dict__.setdefault("_calibrations", {})
-    key = (None if volts is None else tuple(volts), None if loads is None else tuple(loads))
+    key = (None if volts is None else tuple(volts), None if loads is None else tuple(loads),
+           None if machine is None else json.dumps(machine, sort_keys=True, default=str), sensors)
     if cache and key in store:
         return store[key]
-    legs = [calibrate_leg(model, i, volts, loads) for i in range(len(model.hyd.specs))]
+    legs = [calibrate_leg(model, i, volts, loads, machine, sensors) for i in range(len(model.hyd.specs))]
     out = {"k1": np.array([r["k1"] for r in legs]), "k2": np.array([r["k2"] for r in legs]), "legs": legs}
     if cache:
         store[key] = out

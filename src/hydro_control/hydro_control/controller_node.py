@@ -125,8 +125,12 @@ class ControllerNode(Node):
 
     def _on_joints(self, msg):
         q, qd = np.asarray(msg.position, float), np.asarray(msg.velocity, float)
-        if q.shape != (self.nq,) or qd.shape != (self.nq,) or not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-            return self._reject("joint_states", f"need {self.nq} finite positions and velocities")
+        if qd.size == 0:                  # no velocity sensor (sensor_msgs/JointState: empty = not measured)
+            qd = np.full(self.nq, np.nan)
+        if (q.shape != (self.nq,) or qd.shape != (self.nq,) or not np.all(np.isfinite(q))
+                or np.any(np.isinf(qd))):
+            return self._reject("joint_states", f"need {self.nq} finite positions and {self.nq} velocities "
+                                "(or none: not measured)")
         step = int(round((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9) / self.dt))
         self.joints[step] = (q, qd)
         self._try(step)
@@ -173,6 +177,7 @@ class ControllerNode(Node):
                 self.held = np.zeros(self.n_act)
                 self._publish(step, t, self.held)
                 self.controller.reset()
+                self.controller.reset_estimator()
             else:
                 self._compute(step, ref[1], ff[1] if ff is not None else None)
         for buffer in (self.states, self.joints, self.refs, self.ffs):
@@ -184,7 +189,7 @@ class ControllerNode(Node):
         q, qd = self.joints[step] if self.uses_joints else self._no_joints
         rows = HYDRAULICS.rows_by_name(values)
         m = Measurement(t, q, qd, rows["p_a"], rows["p_b"], rows["spool"], rows["length"], rows["velocity"])
-        volts = self.controller.update(m, ref, ff)
+        volts = self.controller.control(m, ref, ff)      # unmeasured velocities estimated
         if not np.all(np.isfinite(volts)):
             self.health.count("controller output not finite", f"step {step}: valves to neutral", "error")
             volts = np.zeros(self.n_act)

@@ -14,7 +14,10 @@ from .base import Measurement
 
 @dataclass
 class RunLog:
-    """Arrays over the steps of a run (row k: the state of step k and the command computed from it)."""
+    """Arrays over the steps of a run (row k: the state of step k and the command computed from it).
+    ``q``, ``qd``, ``length``, ``p_a``, ``p_b`` are what the machine's sensors gave the controller
+    (the topics' values); ``q_true``, ``qd_true``, ``length_true`` the plant's exact state (the
+    ``ground_truth/*`` topics), which the metrics use. With ideal sensors the two are equal."""
     t: list = field(default_factory=list)
     q: list = field(default_factory=list)
     qd: list = field(default_factory=list)
@@ -24,35 +27,50 @@ class RunLog:
     volts: list = field(default_factory=list)
     p_a: list = field(default_factory=list)
     p_b: list = field(default_factory=list)
+    q_true: list = field(default_factory=list)
+    qd_true: list = field(default_factory=list)
+    length_true: list = field(default_factory=list)
 
     def arrays(self) -> dict:
         return {k: np.asarray(v) for k, v in self.__dict__.items()}
 
 
 def run_closed_loop(plant, controller, reference, steps: int, feedforward=None, every: int = 1,
-                    disturbance=None) -> dict:
-    """Run ``steps`` plant periods. ``reference(t)`` → (rows, nq) array (q_d, q̇_d, q̈_d[, q⃛_d]);
-    ``feedforward(reference_rows)`` → (2, nq) or None; the controller is updated every ``every``
-    plant periods (a slower control rate, e.g. the thesis' 10 ms) and its command held between.
-    The reference of step k is taken at t = k·dt, as the trajectory node stamps it (the plant's own
-    clock, a sum of dt, differs from it in the last bits). ``disturbance(plant)`` (hydro_sim
-    .disturbances) sets the plant's external load before each step, as the plant node does."""
+                    disturbance=None, model=None) -> dict:
+    """Run ``steps`` plant periods. ``plant``: a hydro_sim.sensors.Machine (the plant behind its
+    sensors, valve electronics and delays) or a bare plant (ideal sensors). ``reference(t)`` →
+    (rows, nq) array (q_d, q̇_d, q̈_d[, q⃛_d]); ``feedforward(reference_rows)`` → (2, nq) or None;
+    the controller is updated every ``every`` plant periods (a slower control rate, e.g. the
+    thesis' 10 ms) and its command held between. The reference of step k is taken at t = k·dt,
+    as the trajectory node stamps it (the plant's own clock, a sum of dt, differs from it in the
+    last bits). ``disturbance(plant)`` (hydro_sim.disturbances) sets the plant's external load
+    before each step, as the plant node does. ``model`` (default the plant) maps the reference to
+    actuator lengths for the log (``length_ref``)."""
+    from hydro_sim.sensors import Machine
+
+    machine = plant if isinstance(plant, Machine) else Machine(plant)
+    plant = machine.plant
+    model = plant if model is None else model
     log = RunLog()
     volts = np.zeros(len(plant.hyd.specs))
     k0 = int(round(plant.t / plant.dt))
     for k in range(steps):
-        m = Measurement.from_plant(plant)
+        reading = machine.measure()
+        m = Measurement.from_outputs(plant.t, reading)
         ref = reference((k0 + k) * plant.dt)
         if k % every == 0:
             ff = feedforward(ref) if feedforward is not None else None
-            volts = controller.update(m, ref, ff)
-        length_ref, _ = plant.actuator_lengths(ref[0], ref[1])
+            volts = controller.control(m, ref, ff)
+        length_ref, _ = model.actuator_lengths(ref[0], ref[1])
+        true = reading if machine.ideal else plant.outputs()
         log.t.append(plant.t), log.q.append(m.q), log.qd.append(m.qd), log.q_ref.append(ref[0].copy())
-        log.length.append(m.length), log.length_ref.append(length_ref), log.volts.append(volts.copy())
+        log.length.append(m.length), log.length_ref.append(np.array(length_ref)), log.volts.append(volts.copy())
         log.p_a.append(m.p_a), log.p_b.append(m.p_b)
+        log.q_true.append(true.q), log.qd_true.append(true.qd), log.length_true.append(true.length)
         if disturbance is not None:
             disturbance(plant)
-        plant.step(volts)
+        machine.set_valves(volts)
+        machine.step()
     return log.arrays()
 
 
@@ -63,10 +81,15 @@ class RunSpec:
     and controller nodes in lockstep) both execute, so the two give the same log sample by sample.
 
     ``robot``: a config/robots name, a YAML path or a (path, description) pair
-    (hydro_sim.plant.variant_description); ``gains``: the controller's gains with every
-    ``calibrate`` already resolved (numbers), so both transports use the same values; ``every``:
-    the controller runs every ``every`` plant periods and holds its command between (the controller
-    node's ``decimation``); ``trajectory``: a name of :mod:`hydro_control.trajectories`."""
+    (hydro_sim.plant.variant_description) — the nominal description: the *model* the controller,
+    feedforward and trajectory get; ``mismatch``: how the *machine* the plant simulates differs from
+    it (hydro_sim.mismatch: a set name such as ``typical``, ``key=value,…`` text or a mapping; the
+    plant node's parameter); ``sensors``: the machine's sensor set (``ideal`` or a set of the robot
+    YAML's ``sensors:``, e.g. ``rig``) and ``seed`` its noise seed; ``gains``: the controller's gains
+    with every ``calibrate`` already resolved (numbers, identified on the machine), so both
+    transports use the same values; ``every``: the controller runs every ``every`` plant periods
+    and holds its command between (the controller node's ``decimation``); ``trajectory``: a name of
+    :mod:`hydro_control.trajectories`."""
     robot: Any
     controller: str
     gains: dict
@@ -77,10 +100,26 @@ class RunSpec:
     dt: float = 1e-3
     method: str = "nerm"
     disturbance: str | None = None        # hydro_sim.disturbances name (the plant node's parameter)
+    mismatch: Any = None                  # hydro_sim.mismatch (the plant node's parameter)
+    sensors: str = "ideal"                # hydro_sim.sensors set (the plant node's parameter)
+    seed: int = 0                         # the sensors' noise seed (the plant node's parameter)
+
+
+def load_machine(spec: RunSpec):
+    """The machine of a RunSpec: the plant of the robot with the mismatch applied, behind its sensors."""
+    from hydro_sim.mismatch import machine_description
+    from hydro_sim.plant import load_plant
+    from hydro_sim.sensors import Machine
+
+    robot = machine_description(spec.robot, spec.mismatch)
+    plant = load_plant(robot, spec.dt, list(spec.initial))
+    return Machine(plant, spec.sensors, spec.seed, description=robot[1])
 
 
 def run_in_process(spec: RunSpec, plant=None, model=None) -> dict:
-    """Execute a :class:`RunSpec` in this process (``plant``/``model`` may be given, built alike)."""
+    """Execute a :class:`RunSpec` in this process. ``plant``: the machine (default
+    :func:`load_machine`; a bare plant is taken with ideal sensors); ``model``: the nominal plant
+    model the controller gets (default loaded from ``spec.robot``, never the machine)."""
     from hydro_dynamics.feedforward import load_feedforward
     from hydro_sim.disturbances import make_disturbance
     from hydro_sim.plant import load_plant
@@ -88,10 +127,11 @@ def run_in_process(spec: RunSpec, plant=None, model=None) -> dict:
     from .registry import make_controller
     from .trajectories import make_reference
 
-    plant = plant if plant is not None else load_plant(spec.robot, spec.dt, list(spec.initial))
+    machine = plant if plant is not None else load_machine(spec)
     model = model if model is not None else load_plant(spec.robot, spec.dt)
     controller = make_controller(spec.controller, model, dict(spec.gains), spec.dt * spec.every)
     feedforward = load_feedforward(spec.robot, spec.method).compute if controller.needs_feedforward else None
-    reference = make_reference(plant, spec.trajectory)
-    return run_closed_loop(plant, controller, reference, spec.steps, feedforward, spec.every,
-                           make_disturbance(spec.disturbance, plant))
+    reference = make_reference(model, spec.trajectory, q0=spec.initial or None)
+    true_plant = getattr(machine, "plant", machine)
+    return run_closed_loop(machine, controller, reference, spec.steps, feedforward, spec.every,
+                           make_disturbance(spec.disturbance, true_plant), model=model)

@@ -532,6 +532,7 @@ class ActuatorBench(_HydraulicPlant):
     def __init__(self, desc: dict, dt: float = 1e-3, x0: float | None = None):
         name = desc.get("name", "bench") if isinstance(desc, dict) else "bench"
         model = validate(Bench, desc, name)
+        self.description = desc
         bench = model.bench
         where = f"{name}.bench"
         acts = model.hydraulics.actuators

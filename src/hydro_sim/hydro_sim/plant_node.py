@@ -13,7 +13,15 @@ default 1.0), ``max_steps`` (0 = run until shut down), ``disturbance`` (a load o
 hydro_sim.disturbances, e.g. ``milling`` on the platform; default none), ``paused`` (settable, as
 Gazebo's: while true the plant neither steps nor publishes states; started paused it publishes its
 first state only when resumed — ``hydro launch --record`` starts it so and resumes it once the
-recorder has matched every node's topics, so a bag holds every topic from step 0).
+recorder has matched every node's topics, so a bag holds every topic from step 0);
+``mismatch`` (how the simulated machine differs from the robot's nominal description, which the
+other nodes load: a hydro_sim.mismatch set name such as ``typical`` or ``key=value,…``; start
+only), ``sensors`` (the machine's sensor set: ``ideal`` or a set of the robot YAML's ``sensors:``
+such as ``rig``; start only) and ``seed`` (their noise seed). With sensors other than ``ideal``
+the plant publishes what they measure (an unmeasured velocity: empty ``velocity`` in
+``joint_states``, NaN in ``hydraulics/state``) and its exact state on ``ground_truth/joint_states``
+and ``ground_truth/hydraulics/state`` (same layouts; for logs and metrics, never for a
+controller — the architecture test enforces it).
 
 Lockstep: the plant publishes the state of step k (stamp (k, t_k)) and advances to k+1 only when
 a valve command stamped with step k has arrived; commands for other steps are ignored. Time is
@@ -39,13 +47,16 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
 from hydro_dynamics.parallel import PlatformError
+from hydro_common.paths import read_description
 from hydro_common.layout import HYDRAULICS, VALVE_COMMAND, LayoutError
 from hydro_common.node import (Health, Inbox, PolledSubscription, array_message, as_bool, as_float, as_floats, as_int, declare, one_of, spin_node,
                                run_node)
 
 from .disturbances import DISTURBANCES, make_disturbance
 from .limits import plant_limits
+from .mismatch import machine_description, named_sets
 from .plant import load_plant
+from .sensors import Machine, sensor_names
 from .schedule import DeadlineSchedule
 
 
@@ -57,6 +68,15 @@ class PlantNode(Node):
         self.rate = rate
         self.mode = declare(self, "mode", "lockstep", "lockstep | realtime (start only)",
                             check=one_of("lockstep", "realtime"))
+        mismatch = declare(self, "mismatch", "", "machine vs model: a config/mismatch set "
+                           f"({', '.join(named_sets())}) or key=value,… (start only)")
+        sensors = declare(self, "sensors", "ideal", "sensor set of the robot YAML (start only)")
+        seed = declare(self, "seed", 0, "the sensors' noise seed (start only)", check=as_int(0))
+        machine = machine_description(robot, mismatch)
+        if sensors not in sensor_names(machine[1]):
+            raise ValueError(f"parameter 'sensors' = {sensors!r}: one of {', '.join(sensor_names(machine[1]))}")
+        robot_arg = robot
+        robot = machine
         self.plant = load_plant(robot, dt=1.0 / rate)
         n_mech = self.plant.n_mech
         default = [float(x) for x in self.plant.y[:n_mech]]
@@ -67,6 +87,8 @@ class PlantNode(Node):
             if reason:
                 raise ValueError(f"parameter 'initial_positions' = {initial}: {reason}")
             self.plant = load_plant(robot, dt=1.0 / rate, initial=initial)
+        self.machine = Machine(self.plant, sensors, seed, description=machine[1])
+        robot = robot_arg
         self.watchdog = declare(self, "watchdog", 0.05, "s: an older command → neutral valves (realtime; "
                                 "settable)", read_only=False, check=as_float(0.0))
         self.lockstep_timeout = declare(self, "lockstep_timeout", 1.0, "wall s to wait for a step's command "
@@ -96,8 +118,15 @@ class PlantNode(Node):
                                                    "valve_command superseded": self.superseded,
                                                    "step": self.step_index})
         self.pub_js = self.health.publisher(JointState, "joint_states", reliable)
-        self.pub_hs = self.health.publisher(Float64MultiArray, "hydraulics/state", reliable)
+        self.pub_hs = self.health.publisher(Float64MultiArray, "hydraulics/state", reliable, allow_nan=True)
         self.pub_clock = self.create_publisher(Clock, "clock", reliable) if self.mode == "lockstep" else None
+        latched = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)     # a recorder joining late
+        self.pub_truth = None if self.machine.ideal else (
+            self.create_publisher(JointState, "ground_truth/joint_states", latched),
+            self.create_publisher(Float64MultiArray, "ground_truth/hydraulics/state", latched))
+        self._truth_js, self._truth_hs = JointState(), None
+        self._truth_js.name = self.names
         # commands are decoded by the step loops, not by callbacks, so a flood can cost this node CPU
         # but never unbounded memory: realtime takes them once per step from a subscription no
         # executor serves (its KEEP_LAST depth of 10 bounds memory and the work per step); lockstep,
@@ -110,14 +139,19 @@ class PlantNode(Node):
         self.superseded = 0                # realtime: commands replaced by a newer one before a step
         self.pub_description = self._publish_description(robot)
         self.get_logger().info(
-            f"{robot}: {self.n} actuators, {rate:g} Hz, {self.mode}, {self.plant.substeps} RK4 sub-steps")
+            f"{robot}: {self.n} actuators, {rate:g} Hz, {self.mode}, {self.plant.substeps} RK4 sub-steps"
+            + (f"; machine mismatch: {mismatch}" if mismatch else "") + f"; sensors: {sensors}")
         self.overruns = 0                  # realtime: steps taken later than one period after their deadline
         self.skipped = 0                   # realtime: steps dropped beyond the catch-up bound (sim time lags)
         self.drift = 0.0                   # realtime: wall time − simulation time at the last step, s
 
     def _publish_description(self, robot):
-        """Latch the robot's URDF text on ``robot_description`` (None without a URDF)."""
+        """Latch the robot's nominal URDF text on ``robot_description`` (None without a URDF) — the
+        model's, not the machine's (a mass mismatch generates the machine's own URDF)."""
         urdf = getattr(getattr(self.plant, "robot", None), "urdf_path", None)
+        if urdf is not None and not isinstance(robot, tuple):
+            path, desc = read_description(robot)
+            urdf = path.parent / desc["urdf"]
         if urdf is None:
             self.get_logger().info(f"{robot}: no URDF, robot_description not published")
             return None
@@ -184,29 +218,39 @@ class PlantNode(Node):
                 raise LayoutError(f"stamp t = {stamp:g} s is from the future (plant at {self.plant.t:.6g} s)")
         except LayoutError as exc:
             self.rejected += 1
-            self.plant.neutral()
+            self.machine.neutral()
             self.command_step = -1
             self.health.count("valve_command rejected, valves to neutral", str(exc))
             return
         if self.mode == "lockstep" and step != self.step_index:
             self.get_logger().debug(f"ignoring command for step {step} (at step {self.step_index})")
             return
-        self.plant.set_valves(volts)
+        self.machine.set_valves(volts)
         self.command_step, self.command_stamp, self.command_time = step, stamp, time.monotonic()
 
     # -- output -----------------------------------------------------------------------------------
     def publish_state(self):
-        st = self.plant.outputs()
+        st = self.machine.measure()
         t = self.plant.t
         # the header from the step count in integer nanoseconds (step·10⁹/rate), not from the
         # accumulated float time: 0.399 s is 399000000 ns, not 399000001
         sec, nsec = divmod(round(self.step_index * 1e9 / self.rate), 1_000_000_000)
         self._js.header.stamp.sec, self._js.header.stamp.nanosec = sec, nsec
-        self._js.position, self._js.velocity, self._js.effort = st.q.tolist(), st.qd.tolist(), st.effort.tolist()
+        self._js.position, self._js.effort = st.q.tolist(), st.effort.tolist()
+        self._js.velocity = [] if np.any(np.isnan(st.qd)) else st.qd.tolist()    # empty: not measured
         self.pub_js.publish(self._js)
         rows = np.array([getattr(st, name) for name in HYDRAULICS.row_names])
         self._hs = array_message(HYDRAULICS, rows, stamp=(self.step_index, t), msg=self._hs)
         self.pub_hs.publish(self._hs)
+        if self.pub_truth is not None:
+            true = self.plant.outputs()
+            self._truth_js.header.stamp = self._js.header.stamp
+            self._truth_js.position, self._truth_js.velocity = true.q.tolist(), true.qd.tolist()
+            self._truth_js.effort = true.effort.tolist()
+            self.pub_truth[0].publish(self._truth_js)
+            rows = np.array([getattr(true, name) for name in HYDRAULICS.row_names])
+            self._truth_hs = array_message(HYDRAULICS, rows, stamp=(self.step_index, t), msg=self._truth_hs)
+            self.pub_truth[1].publish(self._truth_hs)
         if self.pub_clock is not None:
             clock = Clock()
             clock.clock.sec, clock.clock.nanosec = sec, nsec
@@ -216,7 +260,7 @@ class PlantNode(Node):
         try:
             if self.disturbance is not None:
                 self.disturbance(self.plant)
-            self.plant.step()
+            self.machine.step()
         except (FloatingPointError, PlatformError) as exc:   # diverged, or a singular platform pose
             self.get_logger().error(f"simulation stopped: {exc}")
             raise FloatingPointError(str(exc)) from exc
@@ -226,8 +270,8 @@ class PlantNode(Node):
         self.read_commands(newest_only=True)
         stale = (self.command_time is None or time.monotonic() - self.command_time > self.watchdog
                  or self.plant.t - self.command_stamp > self.watchdog + 1e-9)
-        if stale and np.any(self.plant.cmd != 0.0):
-            self.plant.neutral()
+        if stale and self.machine.commanded:
+            self.machine.neutral()
             self.get_logger().warning("valve command older than the watchdog: valves to neutral",
                                       throttle_duration_sec=1.0)
         self.advance()
@@ -266,7 +310,7 @@ class PlantNode(Node):
                     republish = time.monotonic() + 0.5
             started = True
             if self.command_step != self.step_index:
-                self.plant.neutral()
+                self.machine.neutral()
                 self.get_logger().warning(f"no command for step {self.step_index} within "
                                           f"{self.lockstep_timeout:g} s: stepping with neutral valves",
                                           throttle_duration_sec=5.0)

@@ -23,11 +23,19 @@ def available(package: str = __name__, path=None) -> dict:
     return found
 
 
-def progress(i: int, n: int, label: str) -> None:
-    """A progress bar on a terminal (stderr), nothing otherwise: run i of n, ``label`` the run."""
+def progress(i: int, n: int, label: str, started: float | None = None) -> None:
+    """Progress on stderr: run i of n, ``label`` the run, the ETA from ``started`` (perf_counter) —
+    a bar on a terminal, one line per run otherwise (a log, CI)."""
+    import time
+    eta = ""
+    if started is not None and i > 0:
+        left = (time.perf_counter() - started) / i * (n - i)
+        eta = f" ETA {int(left // 60)}:{int(left % 60):02d}"
     if sys.stderr.isatty():
         bar = "#" * int(30 * i / n)
-        sys.stderr.write(f"\r[{bar:30s}] {i}/{n} {label[:50]:50s}")
+        sys.stderr.write(f"\r[{bar:30s}] {i}/{n}{eta} {label[:50]:50s}")
         if i == n:
             sys.stderr.write("\n")
-        sys.stderr.flush()
+    elif i < n:
+        sys.stderr.write(f"run {i + 1}/{n}{eta}: {label}\n")
+    sys.stderr.flush()

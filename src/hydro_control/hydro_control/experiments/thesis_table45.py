@@ -107,49 +107,62 @@ def robot_argument(variant: str = "platform3", valve_scale: float | None = None)
     return variant_description("platform3", scale_valve, variant)
 
 
+def machine_of(variant="platform3", valve_scale=None, mismatch=None):
+    """(path, description) of the machine of a plant variant: the variant with ``mismatch`` applied."""
+    from hydro_sim.mismatch import machine_description
+    return machine_description(robot_argument(variant, valve_scale) if valve_scale is not None else variant, mismatch)
+
+
 def run_spec(strategy, trajectory, every, duration, variant="platform3", valve_scale=None, calibration=None,
-             model=None, dt=1e-3):
+             model=None, dt=1e-3, mismatch=None, sensors="ideal", seed=0):
     """The :class:`hydro_control.runner.RunSpec` of one run: the strategy's gains files with k1, k2
-    from ``calibration`` (identified on the plant variant), from rest at the reference's start."""
+    from ``calibration`` (identified on the machine: the plant variant with ``mismatch``, through its
+    ``sensors``), from rest at the reference's start."""
     from ..calibration import calibrate
     from ..registry import model_name, read_gains, resolve_gains
     from ..runner import RunSpec
 
     q0 = reference_function(trajectory)(0.0)[0]
     model = model if model is not None else make_plant(variant, q0, valve_scale)
-    calibration = calibration if calibration is not None else calibrate(model)
+    if calibration is None:
+        calibration = calibrate(model, machine=machine_of(variant, valve_scale, mismatch), sensors=sensors)
     gains = resolve_gains(read_gains(strategy, None, model_name(model)), model, calibration)
     return RunSpec(robot=robot_argument(variant, valve_scale), controller=strategy, gains=gains,
                    trajectory=trajectory, steps=int(round(duration / dt)), initial=tuple(float(x) for x in q0),
-                   every=every, dt=dt, disturbance=DISTURBANCE.get(trajectory))
+                   every=every, dt=dt, disturbance=DISTURBANCE.get(trajectory), mismatch=mismatch or None,
+                   sensors=sensors or "ideal", seed=int(seed))
 
 
 def run_one(strategy, trajectory, every, duration, variant="platform3", valve_scale=None, calibration=None,
-            model=None, transport=None):
+            model=None, transport=None, mismatch=None, sensors="ideal", seed=0):
     """One run (metrics, log). ``transport(spec, plant, model) -> log``: in-process by default
     (:func:`hydro_control.runner.run_in_process`); ``hydro experiment --transport dds`` passes the
     four-process one (hydro_bringup.transport.run_dds)."""
     from ..metrics import tracking_metrics
-    from ..runner import run_in_process
+    from ..runner import load_machine, run_in_process
 
     ref = reference_function(trajectory)
     q0 = ref(0.0)[0]
     model = model if model is not None else make_plant(variant, q0, valve_scale)
-    spec = run_spec(strategy, trajectory, every, duration, variant, valve_scale, calibration, model)
-    plant = make_plant(variant, q0, valve_scale)
+    spec = run_spec(strategy, trajectory, every, duration, variant, valve_scale, calibration, model,
+                    mismatch=mismatch, sensors=sensors, seed=seed)
+    machine = load_machine(spec) if transport is None else None
     t0 = time.perf_counter()
-    log = (transport or run_in_process)(spec, plant, model)
+    log = (transport or run_in_process)(spec, machine, model)
     wall = time.perf_counter() - t0
     rates = np.array([model.actuator_lengths(q, qd)[1] for q, qd in
                       zip(log["q_ref"], [ref(t)[1] for t in log["t"]])])
-    m = tracking_metrics(log["t"], log["length"], log["length_ref"], rates, log["volts"], plant.hyd.input_range)
-    contour = contour_distance(log["length"], log["length_ref"], plant.dt)
+    # the machine's true cylinder lengths (the ground truth; with ideal sensors the measured ones)
+    m = tracking_metrics(log["t"], log["length_true"], log["length_ref"], rates, log["volts"], model.hyd.input_range)
+    contour = contour_distance(log["length_true"], log["length_ref"], model.dt)
+    from hydro_sim.mismatch import describe, parse
     run = {"controller": strategy, "trajectory": trajectory, "plant": variant, "disturbance": spec.disturbance,
-           "control_period_ms": every * plant.dt * 1e3, "duration_s": duration,
+           "mismatch": describe(parse(mismatch)), "sensors": sensors or "ideal", "seed": int(seed),
+           "control_period_ms": every * model.dt * 1e3, "duration_s": duration,
            "iae": m["iae"], "rms": m["rms"], "max_error": m["max_error"], "rho": m["rho"],
            "saturation_fraction": m["saturation_fraction"],
            "iae_mm_s": [1e3 * x for x in m["iae"]],
-           "contour_iae_mm_s": float(1e3 * contour.sum() * plant.dt),
+           "contour_iae_mm_s": float(1e3 * contour.sum() * model.dt),
            "contour_rms_mm": float(1e3 * np.sqrt(np.mean(contour ** 2))),
            "contour_max_mm": float(1e3 * contour.max()),
            "thesis_iae_mm_s": list(THESIS.get((strategy, trajectory), ())) or None,
@@ -160,37 +173,50 @@ def run_one(strategy, trajectory, every, duration, variant="platform3", valve_sc
     return run, log
 
 
-def run(out: pathlib.Path, short: bool = False, transport=None, only: str | None = None) -> list[dict]:
+def run(out: pathlib.Path, short: bool = False, transport=None, only: str | None = None, mismatch=None,
+        sensors: str | None = None, seed: int = 0) -> list[dict]:
     """All runs (``short``: T1 only, 2 s). ``only``: a glob over the run labels
-    ``<plant>/<T>/<Ts ms>/<controller>`` (e.g. ``'platform3/T1/10/*mccpm'``)."""
+    ``<plant>/<T>/<Ts ms>/<controller>`` (e.g. ``'platform3/T1/10/*mccpm'``; matching none is a
+    LookupError listing them). ``mismatch`` (hydro_sim.mismatch) and ``sensors`` (a set of
+    platform3.yaml, e.g. ``rig``): the realistic rig — the machine differs from the model the
+    controllers get, k1/k2 are calibrated on the machine through its sensors, the metrics are of
+    the machine's true lengths. Each run's time series goes to ``out/series/<label>.csv``."""
     import fnmatch
 
     from ..calibration import calibrate, comparison_table
 
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    sensors = sensors or "ideal"
     duration = SHORT_DURATION if short else DURATION
     trajectories = ("T1",) if short else TRAJECTORIES
     base = make_plant("platform3")
-    base_cal = calibrate(base)
-    scale = float(np.mean(base_cal["k1"])) / 1000.0 / THESIS_K1_MM      # our k1 / the rig's (V/(mm/s))
-    thesis_valves = make_plant("platform3-thesis-valves", valve_scale=scale)
-    models = {"platform3": (base, base_cal, None),
-              "platform3-thesis-valves": (thesis_valves, calibrate(thesis_valves), scale)}
+    # the variant is a design of the model (valves sized so the nominal k1 is the rig's), so its
+    # scale comes from the nominal calibration; the gains then come from the machine's
+    scale = float(np.mean(calibrate(base)["k1"])) / 1000.0 / THESIS_K1_MM      # our k1 / the rig's (V/(mm/s))
+    models = {}
+    for variant, vs in (("platform3", None), ("platform3-thesis-valves", scale)):
+        model = base if vs is None else make_plant(variant, valve_scale=vs)
+        models[variant] = (model, calibrate(model, machine=machine_of(variant, vs, mismatch), sensors=sensors), vs)
     cal_tables = {v: comparison_table(m[1]) for v, m in models.items()}
     plan = [(v, tr, every, strat) for v in models for tr in trajectories for every in (10, 1) for strat in STRATEGIES]
+    labels = [f"{p[0]}/{p[1]}/{p[2]}/{p[3]}" for p in plan]
     if only:
-        plan = [p for p in plan if fnmatch.fnmatch(f"{p[0]}/{p[1]}/{p[2]}/{p[3]}", only)]
+        plan = [p for p, label in zip(plan, labels) if fnmatch.fnmatch(label, only)]
+        if not plan:
+            raise LookupError(f"--only {only!r} matches no run; the runs are:\n  " + "\n  ".join(labels))
     runs, logs = [], {}
+    started = time.perf_counter()
     for i, (variant, traj, every, strat) in enumerate(plan):
-        progress(i, len(plan), f"{variant} {traj} {every} ms {strat}")
+        progress(i, len(plan), f"{variant} {traj} {every} ms {strat}", started)
         model, cal, scale = models[variant]
-        r, log = run_one(strat, traj, every, duration, variant, scale, cal, model, transport)
+        r, log = run_one(strat, traj, every, duration, variant, scale, cal, model, transport, mismatch, sensors, seed)
         if scale is not None:
             r["valve_rated_flow_scale"] = scale
         runs.append(r)
         logs[(variant, traj, every, strat)] = log
-    progress(len(plan), len(plan), "done")
+        write_series(out / "series" / f"{variant}_{traj}_{every}ms_{strat.replace('+', '_')}.csv", log)
+    progress(len(plan), len(plan), "done", started)
     (out / "metrics.json").write_text(json.dumps(runs, indent=1))
     md = table(runs, cal_tables, duration)
     (out / "table.md").write_text(md)
@@ -198,8 +224,21 @@ def run(out: pathlib.Path, short: bool = False, transport=None, only: str | None
     return runs
 
 
+def write_series(path: pathlib.Path, log: dict) -> None:
+    """One run's time series as CSV: t, per cylinder the true, measured and desired length (m), the
+    valve volts (V), and the measured chamber pressures (Pa; NaN where the rig has no transducer)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    n = log["length"].shape[1]
+    cols = [("t", log["t"][:, None])]
+    for key in ("length_true", "length", "length_ref", "volts", "p_a", "p_b"):
+        cols.append((key, log[key]))
+    header = ",".join(["t"] + [f"{k}_{i + 1}" for k, _ in cols[1:] for i in range(n)])
+    np.savetxt(path, np.hstack([c for _, c in cols]), delimiter=",", header=header, comments="", fmt="%.9g")
+
+
 def table(runs, cal_tables, duration) -> str:
-    lines = [f"# thesis-table45 — seed 001 Table 4.5 on the simulated platform ({duration:g} s per run)", ""]
+    rig = f"mismatch {runs[0]['mismatch']}, sensors {runs[0]['sensors']}" if runs else ""
+    lines = [f"# thesis-table45 — seed 001 Table 4.5 on the simulated platform ({duration:g} s per run; {rig})", ""]
     for variant, t in cal_tables.items():
         lines += [f"## Calibrated k1, k2 ({variant}) beside the thesis' measured values", "", t, ""]
     lines += ["## IAE per cylinder (mm·s), contour error, valve saturation", "",

@@ -1,0 +1,3 @@
+# No mismatch: the machine is the model (the ideal rig's setting).
+description: "the machine is the model"
+mismatch: {}
