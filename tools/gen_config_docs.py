@@ -17,6 +17,15 @@ from hydro_common.schema import reference_rows  # noqa: E402
 from hydro_bringup.launcher import Scenario  # noqa: E402
 from hydro_control import registry  # noqa: E402
 from hydro_dynamics.eye_in_hand import VisionConfig  # noqa: E402
+from hydro_sim import mismatch as mismatch_module  # noqa: E402
+
+
+def mismatch_section() -> str:
+    """config/mismatch: its keys and value forms, from hydro_sim.mismatch's own docstring."""
+    doc = mismatch_module.__doc__.split("\n\n", 1)[1].strip()
+    return ("## Mismatch — `config/mismatch/<name>.yaml`, `--mismatch`, the plant node's `mismatch`\n\n"
+            "`description:` and `mismatch: {key: value}`; read by `hydro_sim.mismatch.parse` (a set name, "
+            "`key=value,…` text or a mapping), applied to the machine (the plant) only.\n\n```\n" + doc + "\n```\n")
 
 OUT = ROOT / "docs" / "CONFIG.md"
 HEADER = """# Configuration reference
@@ -104,6 +113,7 @@ def render() -> str:
         section("Scenarios — `config/scenarios/<name>.yaml`",
                 "Read by `hydro launch` (`hydro_bringup.launcher.load_scenario`) and `tools/gen_launch.py`.",
                 Scenario),
+        mismatch_section(),
         gains_section(),
     ]
     return "\n".join(blocks)
