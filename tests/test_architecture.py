@@ -102,3 +102,94 @@ def test_hydro_dynamics_imports_without_ros_or_plotting():
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == "", f"importing hydro_dynamics loads {run.stdout.strip()}"
+
+
+# -- issue 19: the controllers get the model and the measurements, never the plant ------------------------
+#: hydro_control modules that are the rig, not a controller: they drive the machine through commands
+#: and measurements (the closed-loop harness, calibration and relay tuning on the machine, the
+#: experiments) or are ROS adapters; everything else in hydro_control, and all of hydro_vision, is
+#: controller or estimator code
+RIG = {"runner.py", "calibration.py", "tuning.py", "trajectories.py"}
+SIMULATOR_CALLS = {"step", "outputs", "set_valves", "neutral", "power", "port_flows", "measured_force",
+                   "measure", "reset_io"}
+SIMULATOR_STATE = {"y", "cmd", "plant", "machine", "contact_force", "contact_impulse"}
+
+
+def controller_modules():
+    out = [p for p in modules("hydro_control") if p.name not in RIG and "experiments" not in p.parts
+           and not p.name.endswith("_node.py")]
+    return out + [p for p in modules("hydro_vision") if not p.name.endswith("_node.py")]
+
+
+@pytest.mark.parametrize("path", controller_modules(), ids=lambda p: p.name)
+def test_no_controller_code_drives_or_reads_a_simulator(path):
+    """No call of a plant's stepping/output methods, no read of its state, no import of a plant
+    class or the sensors: a controller sees the model (robot, linkages, actuator records) and the
+    measurements only."""
+    tree = ast.parse(path.read_text(), str(path))
+    # Measurement.from_plant: the ideal rig's shortcut for tests and benches (what a plant reports);
+    # the runner and the nodes build measurements from the machine's readings (from_outputs)
+    skip = {id(n) for f in ast.walk(tree) if isinstance(f, ast.FunctionDef) and f.name == "from_plant"
+            for n in ast.walk(f)}
+    for node in ast.walk(tree):
+        if id(node) in skip:
+            continue
+        if isinstance(node, ast.Attribute) and node.attr in SIMULATOR_STATE | SIMULATOR_CALLS:
+            owner = ast.unparse(node.value)
+            # the controller's own methods (self.measured_force), the estimator's, Pinocchio's
+            if node.attr in SIMULATOR_CALLS and (owner in ("self", "pin") or owner.startswith("self._est")):
+                continue
+            pytest.fail(f"{path.relative_to(SRC)}:{node.lineno}: {ast.unparse(node)} (a controller touches the plant)")
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("hydro_sim"):
+            names = {a.name for a in node.names}
+            bad = names & {"load_plant", "SerialPlant", "PlatformPlant", "ActuatorBench", "Machine", "Sensors"}
+            assert not bad and node.module not in ("hydro_sim.sensors", "hydro_sim.mismatch"), \
+                f"{path.relative_to(SRC)}:{node.lineno} imports {sorted(bad) or node.module}"
+
+
+class _ModelOnly:
+    """A nominal plant as a controller may see it: its model (robot or platform, hydraulics records,
+    transmissions) — any read of its simulation state or call of its stepping is an error."""
+    FORBIDDEN = SIMULATOR_STATE | SIMULATOR_CALLS | {"t", "reset", "rhs"}
+
+    def __init__(self, plant):
+        object.__setattr__(self, "_plant", plant)
+
+    def __getattr__(self, name):
+        if name in self.FORBIDDEN:
+            raise AssertionError(f"a controller read the plant's '{name}'")
+        return getattr(self._plant, name)
+
+
+@pytest.mark.parametrize("name, robot, gains", [
+    ("velocity", "platform3", {"k1": 50.0}),
+    ("computed_force", "platform3", {"k1": 50.0, "k2": 1e-3}),
+    ("computed_force+mccpm", "platform3", {"k1": 50.0, "k2": 1e-3}),
+    ("adaptive_computed_force", "platform3", {"k1": 50.0, "k2": 1e-3}),
+    ("pid_position", "hydroid_bench", None),
+    ("pid_force", "hydroid_bench", None),
+    ("backstepping", "hdhsm7", None),
+])
+def test_every_controller_runs_on_the_model_and_the_measurements_alone(name, robot, gains):
+    """Each controller, built on a model that refuses every access to simulation state, closes the
+    loop on a machine (with the typical mismatch where it applies) through its measurements."""
+    import numpy as np
+    from hydro_control.registry import make_controller, read_gains
+    from hydro_control.runner import run_closed_loop
+    from hydro_control.trajectories import make_reference
+    from hydro_sim.mismatch import machine_description
+    from hydro_sim.plant import load_plant
+    from hydro_sim.sensors import Machine
+
+    model = load_plant(robot)
+    merged = read_gains(name, None, robot)
+    merged.update(gains or {})
+    controller = make_controller(name, _ModelOnly(model), merged, model.dt)
+    mismatch = "friction=x2,valve_flow_gain=-15%"
+    machine = Machine(load_plant(machine_description(robot, mismatch)), "rig" if robot != "hydroid_bench" else None)
+    ff = None
+    if controller.needs_feedforward:
+        from hydro_dynamics.feedforward import load_feedforward
+        ff = load_feedforward(robot).compute
+    log = run_closed_loop(machine, controller, make_reference(model, "hold"), 20, ff, model=model)
+    assert np.all(np.isfinite(log["volts"]))

@@ -223,7 +223,7 @@ class BacksteppingController(Controller):
         self.retracted = hyd.params.retracted_length.copy()
         self.p_supply = float(hyd.supply.pressure)
         self.effort_limit = np.asarray(self.pin_model.effortLimit, dtype=float).copy()
-        self.m_diag0 = np.diag(robot.mass_matrix(model.y[:robot.nq])).copy()   # M_jj at the start pose
+        self.m_diag0 = np.diag(robot.mass_matrix(pin.neutral(robot.model))).copy()   # M_jj at q = 0 (the models' start)
         self._lower = np.tri(robot.nq, k=-1, dtype=bool)
         self.spool_bandwidth = np.array([a.valve_omega if a.valve_order == 2 else 1.0 / a.valve_tau
                                          for a in hyd.params])

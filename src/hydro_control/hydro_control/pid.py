@@ -108,7 +108,7 @@ class PIDController(Controller):
         self.anti_windup = bool(anti_windup)
         params = model.hyd.params
         self._motor = np.asarray(params.kind) == MOTOR
-        bench = hasattr(model, "measured_force") and hasattr(model, "spring")
+        bench = hasattr(model, "spring") and hasattr(model, "spring_zero")      # a bench model: K, x₀
         self.force_source = force_source or ("sensor" if bench else "pressure")
         if self.force_source not in ("sensor", "pressure"):
             raise ValueError(f"force_source must be 'sensor' or 'pressure', got {self.force_source!r}")

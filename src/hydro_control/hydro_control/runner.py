@@ -54,13 +54,16 @@ def run_closed_loop(plant, controller, reference, steps: int, feedforward=None, 
     log = RunLog()
     volts = np.zeros(len(plant.hyd.specs))
     k0 = int(round(plant.t / plant.dt))
+    # a Controller estimates what the machine does not measure (Controller.control); any object
+    # with update(measurement, reference, feedforward) is driven as it is
+    control = getattr(controller, "control", None) or controller.update
     for k in range(steps):
         reading = machine.measure()
         m = Measurement.from_outputs(plant.t, reading)
         ref = reference((k0 + k) * plant.dt)
         if k % every == 0:
             ff = feedforward(ref) if feedforward is not None else None
-            volts = controller.control(m, ref, ff)
+            volts = control(m, ref, ff)
         length_ref, _ = model.actuator_lengths(ref[0], ref[1])
         true = reading if machine.ideal else plant.outputs()
         log.t.append(plant.t), log.q.append(m.q), log.qd.append(m.qd), log.q_ref.append(ref[0].copy())
