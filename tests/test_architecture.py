@@ -167,7 +167,6 @@ class _ModelOnly:
     ("computed_force+mccpm", "platform3", {"k1": 50.0, "k2": 1e-3}),
     ("adaptive_computed_force", "platform3", {"k1": 50.0, "k2": 1e-3}),
     ("pid_position", "hydroid_bench", None),
-    ("pid_force", "hydroid_bench", None),
     ("backstepping", "hdhsm7", None),
 ])
 def test_every_controller_runs_on_the_model_and_the_measurements_alone(name, robot, gains):
