@@ -184,3 +184,32 @@ def test_experiment_short(tmp_path):
     assert max(ideal["stabiliser_torque_fraction"]) <= 1e-6             # observed 5e-9
     assert json.loads((tmp_path / "metrics.json").read_text())[4]["controller"] == "backstepping"
     assert (tmp_path / "table.md").is_file() and (tmp_path / "backstepping.png").is_file()
+
+
+class _WithoutFdot(BacksteppingController):
+    """The same law with the computable thrust-rate feedforward Ḟ_dc dropped (u_Q loses its first
+    term): the second evaluation of F_d, along the motion, returns the first."""
+
+    def update(self, m, reference=None, feedforward=None):
+        self._first = None
+        return super().update(m, reference, feedforward)
+
+    def _desired_thrust(self, *args):
+        if self._first is None:
+            self._first = super()._desired_thrust(*args)
+        return self._first
+
+
+def test_the_thrust_rate_feedforward_is_what_tracks(sine_run):
+    """Ablation (issue 19): without Ḟ_dc (step 2 of the design) the thrust lags its demand and the
+    joints with the largest thrust rates track worse. Observed (2–4 s): max |e| of joints 1 and 4
+    2.5e-5 → 1.3e-4 rad (5.1×) and 1.06e-3 → 3.2e-3 (3.1×); RMS z3 0.19 → 0.70 N·m, 0.086 → 0.17."""
+    _, _, full = sine_run
+    plant = load_plant("pbvs_arm5", dt=DT)
+    ablated = run(plant, _WithoutFdot(plant, load_gains("pbvs_arm5"), dt=DT), sines, 4.0)
+    half = len(full["t"]) // 2
+    err = lambda log: np.abs(log["e"][half:]).max(axis=0)                        # noqa: E731
+    z3 = lambda log: np.sqrt(np.mean(log["z3"][half:] ** 2, axis=0))            # noqa: E731
+    for j in (0, 3):
+        assert err(ablated)[j] >= 2.0 * err(full)[j], (j, err(full), err(ablated))
+        assert z3(ablated)[j] >= 1.5 * z3(full)[j], (j, z3(full), z3(ablated))

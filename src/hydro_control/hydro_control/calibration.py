@@ -42,6 +42,7 @@ import numpy as np
 
 VOLTS = (2.0, 4.0, 6.0, 8.0, 10.0)
 LOADS = (100.0, 200.0, 300.0)
+KGF = 9.80665                            # N per kilogram-force (the thesis' k2 unit, docs/EQUATIONS.md)
 SETTLE, WINDOW = 0.08, 0.12              # s: transient skipped, then the averaging window
 BENCH_FREQUENCY = 50.0                   # Hz, a serial arm's bench: hydraulic natural frequency (4 periods settle)
 
@@ -195,11 +196,16 @@ def comparison_table(result) -> str:
     """Markdown: calibrated k1, k2 beside the thesis' measured values (thesis units)."""
     from .computed_force import THESIS_K1, THESIS_K2
 
-    rows = ["| cylinder | k1 ours V/(mm/s) | k1 extend / retract | k1 thesis | k2 ours V/N | k2 thesis |",
-            "|---|---|---|---|---|---|"]
+    rows = ["| cylinder | k1 ours V/(mm/s) | k1 extend / retract | k1 thesis | k2 ours V/N | k2 thesis as printed \"V/N\" "
+            "| k2 thesis read as V/kgf, in V/N |",
+            "|---|---|---|---|---|---|---|"]
     for i, r in enumerate(result["legs"]):
         rows.append(f"| {i + 1} | {r['k1'] / 1000:.4f} | {r['k1_extend'] / 1000:.4f} / {r['k1_retract'] / 1000:.4f} "
-                    f"| {THESIS_K1[i]:.4f} | {r['k2']:.5f} | {THESIS_K2[i]:.4f} |")
+                    f"| {THESIS_K1[i]:.4f} | {r['k2']:.5f} | {THESIS_K2[i]:.4f} | {THESIS_K2[i] / KGF:.5f} |")
+    rows += ["", "The thesis' k2 cannot be V/N: times its own leg loads (≈ 190–250 N with the 38.5 kg payload) "
+             "it asks 6–12 V of a ±10 V valve for the load alone. Read as V per kgf (the thesis gives loads in "
+             "kg) it is 0.0032–0.0048 V/N, what the orifice law gives for these valves (k2 ≈ u/(2·A·(p_s − p_L)) "
+             "≈ 0.004 V/N at 5 V, 10 bar): docs/EQUATIONS.md, seed defects."]
     return "\n".join(rows)
 
 

@@ -36,7 +36,7 @@ class RunLog:
 
 
 def run_closed_loop(plant, controller, reference, steps: int, feedforward=None, every: int = 1,
-                    disturbance=None, model=None) -> dict:
+                    disturbance=None, model=None, monitor=None) -> dict:
     """Run ``steps`` plant periods. ``plant``: a hydro_sim.sensors.Machine (the plant behind its
     sensors, valve electronics and delays) or a bare plant (ideal sensors). ``reference(t)`` →
     (rows, nq) array (q_d, q̇_d, q̈_d[, q⃛_d]); ``feedforward(reference_rows)`` → (2, nq) or None;
@@ -45,7 +45,8 @@ def run_closed_loop(plant, controller, reference, steps: int, feedforward=None, 
     as the trajectory node stamps it (the plant's own clock, a sum of dt, differs from it in the
     last bits). ``disturbance(plant)`` (hydro_sim.disturbances) sets the plant's external load
     before each step, as the plant node does. ``model`` (default the plant) maps the reference to
-    actuator lengths for the log (``length_ref``)."""
+    actuator lengths for the log (``length_ref``); ``monitor(plant)`` is called with the true plant
+    at every logged step (an experiment's own records: the supply pressure, …)."""
     from hydro_sim.sensors import Machine
 
     machine = plant if isinstance(plant, Machine) else Machine(plant)
@@ -70,6 +71,8 @@ def run_closed_loop(plant, controller, reference, steps: int, feedforward=None, 
         log.length.append(m.length), log.length_ref.append(np.array(length_ref)), log.volts.append(volts.copy())
         log.p_a.append(m.p_a), log.p_b.append(m.p_b)
         log.q_true.append(true.q), log.qd_true.append(true.qd), log.length_true.append(true.length)
+        if monitor is not None:
+            monitor(plant)
         if disturbance is not None:
             disturbance(plant)
         machine.set_valves(volts)

@@ -71,24 +71,26 @@ def drive_jerk(robot, t, q, qd, qdd):
 
 
 # -- runs -----------------------------------------------------------------------------------------------
-def _backstepping(plant, dt):
+def _backstepping(model, dt, calibration=None):
     from ..backstepping import BacksteppingController, load_gains
-    return BacksteppingController(plant, load_gains(ROBOT), dt=dt), None
+    return BacksteppingController(model, load_gains(ROBOT), dt=dt), None
 
 
-def _pid(plant, dt):
+def _pid(model, dt, calibration=None):
     from ..registry import make_controller
-    return make_controller("pid_position", plant, dt=dt), None
+    return make_controller("pid_position", model, dt=dt), None
 
 
-def _computed_force(plant, dt):
+def _computed_force(model, dt, calibration=None):
     from hydro_dynamics.feedforward import load_feedforward
-    from ..registry import make_controller
-    return make_controller("computed_force", plant, dt=dt), load_feedforward(ROBOT, "nerm").compute
+    from ..registry import controller_class, read_gains, resolve_gains
+    gains = resolve_gains(read_gains("computed_force", None, ROBOT), model, calibration)
+    return controller_class("computed_force")(model, gains, dt), load_feedforward(ROBOT, "nerm").compute
 
 
-#: controller name → make(plant, dt) -> (controller, feedforward(ref) or None): gains from the
-#: controllers' files in config/controllers (their ``robots: hdhsm7`` sections).
+#: controller name → make(model, dt, calibration) -> (controller, feedforward(ref) or None): the
+#: controller on the nominal model, gains from the controllers' files in config/controllers (their
+#: ``robots: hdhsm7`` sections), k1/k2 from ``calibration`` (identified on the machine).
 CONTROLLERS = {
     "pid_position": _pid,
     "computed_force": _computed_force,
@@ -142,29 +144,49 @@ def ideal_actuator_run(robot, t_end: float, dt: float = 1e-3, omega: float = 0.0
     return np.array(ts), np.array(qs), np.array(qds), np.array(vs), peak_fb / np.maximum(peak_ff, 1e-300)
 
 
-def closed_loop_run(name: str, t_end: float, dt: float = 1e-3):
-    """One controller of :data:`CONTROLLERS` on the hdhsm7 plant; returns (metrics, log)."""
+def closed_loop_run(name: str, t_end: float, dt: float = 1e-3, mismatch=None, sensors: str | None = None,
+                    seed: int = 0):
+    """One controller of :data:`CONTROLLERS` on the hdhsm7 machine (the plant with ``mismatch``,
+    behind its ``sensors``), the controller on the nominal model; returns (metrics, log). Metrics
+    are of the machine's true joints; the supply pressure (the pump's line) is logged as ``p_supply``."""
+    from hydro_sim.mismatch import describe, machine_description, parse
     from hydro_sim.plant import load_plant
+    from hydro_sim.sensors import Machine
+    from ..calibration import calibrate
     from ..metrics import tracking_metrics
     from ..runner import run_closed_loop
-    plant = load_plant(ROBOT, dt=dt)
-    controller, feedforward = CONTROLLERS[name](plant, dt)
-    robot = plant.robot
+    model = load_plant(ROBOT, dt=dt)
+    machine_desc = machine_description(ROBOT, mismatch)
+    machine = Machine(load_plant(machine_desc, dt=dt), sensors, seed, description=machine_desc[1])
+    calibration = calibrate(model, machine=machine_desc, sensors=sensors) if name == "computed_force" else None
+    controller, feedforward = CONTROLLERS[name](model, dt, calibration)
+    robot = model.robot
     rows = controller.reference_rows
 
     def reference(t):
         return drive_reference(robot, t)[:rows]
 
+    supply = []
     start = time.perf_counter()
-    log = run_closed_loop(plant, controller, reference, int(round(t_end / dt)), feedforward)
+    log = run_closed_loop(machine, controller, reference, int(round(t_end / dt)), feedforward,
+                          monitor=lambda plant: supply.append(plant.supply_pressure()), model=model)
     wall = time.perf_counter() - start
-    met = tracking_metrics(log["t"], log["q"], log["q_ref"], log["qd"], log["volts"], plant.hyd.input_range)
+    log["p_supply"] = np.array(supply)
+    from hydro_sim.sensors import joint_kinds
+    met = tracking_metrics(log["t"], log["q_true"], log["q_ref"], log["qd_true"], log["volts"], model.hyd.input_range,
+                           kinds=joint_kinds(model), settle=min(1.0, 0.2 * t_end))
     met["saturation_time"] = [float(s * t_end) for s in met["saturation_fraction"]]
-    met.update(controller=name, trajectory=DRIVES, wall_time=wall, joints=list(robot.joint_names))
+    p = log["p_supply"]
+    met.update(controller=name, trajectory=DRIVES, wall_time=wall, joints=list(robot.joint_names),
+               mismatch=describe(parse(mismatch)), sensors=sensors or "ideal", seed=int(seed),
+               supply_pressure_bar={"mean": float(p.mean() / 1e5), "min": float(p.min() / 1e5),
+                                    "below_200_bar": float(np.mean(p < 2.0e7))})
     return met, log
 
 
-def run(out: Path, short: bool = False) -> list[dict]:
+def run(out: Path, short: bool = False, mismatch=None, sensors: str | None = None, seed: int = 0) -> list[dict]:
+    """The ideal-actuator runs and the three controllers; ``mismatch``/``sensors``: the realistic
+    rig for the closed-loop runs (``--mismatch typical --sensors rig``)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     from hydro_dynamics.robot import load_robot
@@ -181,10 +203,15 @@ def run(out: Path, short: bool = False) -> list[dict]:
                      stabiliser_torque_fraction=fb.tolist(), reproduces=bool(max(ideal["max_error"]) <= 1e-4))
         runs.append(ideal)
         logs[label] = (t, q, q_d)
-    for name in CONTROLLERS:
-        met, log = closed_loop_run(name, t_end)
+    from . import progress
+    started = time.perf_counter()
+    for i, name in enumerate(CONTROLLERS):
+        progress(i, len(CONTROLLERS), name, started)
+        met, log = closed_loop_run(name, t_end, mismatch=mismatch, sensors=sensors, seed=seed)
         runs.append(met)
-        logs[name] = (log["t"], log["q"], log["q_ref"])
+        logs[name] = (log["t"], log["q_true"], log["q_ref"])
+        _series(out / "series" / f"{name}.csv", log, robot.joint_names)
+    progress(len(CONTROLLERS), len(CONTROLLERS), "done", started)
     (out / "metrics.json").write_text(json.dumps(runs, indent=2))
     (out / "table.md").write_text(table(runs))
     _plots(out, logs, robot.joint_names)
@@ -200,14 +227,30 @@ SEED_NOTE = {
 }
 
 
+def _series(path: Path, log: dict, joints) -> None:
+    """One run's time series: t, per joint the true, measured and desired position, the volts, the
+    supply pressure (Pa)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    cols = [log["t"][:, None], log["q_true"], log["q"], log["q_ref"], log["volts"], log["p_supply"][:, None]]
+    names = (["t"] + [f"{k}_{j}" for k in ("q_true", "q", "q_ref") for j in joints]
+             + [f"volts_{i + 1}" for i in range(log["volts"].shape[1])] + ["p_supply"])
+    np.savetxt(path, np.hstack(cols), delimiter=",", header=",".join(names), comments="", fmt="%.9g")
+
+
 def table(runs) -> str:
-    lines = ["| run | RMS error per joint (rad or m) | max error | ρ | valve saturation time (s) | seed |",
-             "|---|---|---|---:|---|---|"]
+    rig = next((f"mismatch {r['mismatch']}, sensors {r['sensors']}" for r in runs if "sensors" in r), "")
+    lines = [f"closed-loop runs: {rig}; ρ settled: after the first 1 s (0.2 s of a --short run), per joint type", "",
+             "| run | RMS error per joint (rad or m) | max error | ρ | ρ settled revolute rad/(rad/s) / prismatic m/(m/s) | valve saturation time (s) | supply bar mean / min | seed |",
+             "|---|---|---|---:|---|---|---|---|"]
     for r in runs:
         fmt = lambda xs: ", ".join(f"{x:.2e}" for x in xs)  # noqa: E731
         sat = fmt(r["saturation_time"]) if "saturation_time" in r else "—"
-        lines.append(f"| {r['controller']} | {fmt(r['rms'])} | {fmt(r['max_error'])} | {r['rho']:.2e} | {sat} | "
-                     f"{SEED_NOTE.get(r['controller'], '')} |")
+        sup = r.get("supply_pressure_bar")
+        sup = f"{sup['mean']:.0f} / {sup['min']:.0f}" if sup else "—"
+        rs = r.get("rho_settled")
+        rs = f"{rs.get('revolute', float('nan')):.2e} / {rs.get('prismatic', float('nan')):.2e}" if rs else "—"
+        lines.append(f"| {r['controller']} | {fmt(r['rms'])} | {fmt(r['max_error'])} | {r['rho']:.2e} | {rs} | {sat} | "
+                     f"{sup} | {SEED_NOTE.get(r['controller'], '')} |")
     return "\n".join(lines) + "\n"
 
 

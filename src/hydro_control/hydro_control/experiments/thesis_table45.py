@@ -40,20 +40,29 @@ DESCRIPTION = "seed 001 Table 4.5: velocity / computed force / MCCPM on platform
 STRATEGIES = ("velocity", "computed_force", "velocity+mccpm", "computed_force+mccpm")
 LABELS = {"velocity": "velocity", "computed_force": "velocity + computed force",
           "velocity+mccpm": "velocity + MCCPM", "computed_force+mccpm": "velocity + computed force + MCCPM"}
-TRAJECTORIES = ("T1", "T2", "T3", "T4", "surface")
+#: T3 is not run: it is the same trajectory as T2 in the surviving text (docs/EQUATIONS.md, "T2 and T3")
+TRAJECTORIES = ("T1", "T2", "T4", "surface")
 #: the machining path carries the ch. 6 milling force as a load disturbance (hydro_sim.disturbances)
 DISTURBANCE = {"surface": "milling"}
-# Table 4.5(b), IAE mm·s per cylinder 1/2/3
-THESIS = {
-    ("velocity+mccpm", "T1"): (71.9277, 144.0352, 64.3222),
-    ("computed_force+mccpm", "T1"): (33.8746, 33.7042, 41.3258),
-    ("velocity+mccpm", "T2"): (82.0107, 182.5960, 88.5417),
-    ("computed_force+mccpm", "T2"): (75.8850, 74.4454, 78.5547),
-    ("velocity+mccpm", "T3"): (43.2597, 34.4584, 24.5886),
-    ("computed_force+mccpm", "T3"): (28.2688, 36.7982, 45.8500),
-    ("velocity+mccpm", "T4"): (183.4489, 181.3060, 91.3014),
-    ("computed_force+mccpm", "T4"): (74.4102, 89.7602, 81.6863),
+# Table 4.5(b), IAE mm·s per cylinder 1/2/3, by the THESIS' trajectory number
+THESIS_ROWS = {
+    ("velocity+mccpm", 1): (71.9277, 144.0352, 64.3222),
+    ("computed_force+mccpm", 1): (33.8746, 33.7042, 41.3258),
+    ("velocity+mccpm", 2): (82.0107, 182.5960, 88.5417),
+    ("computed_force+mccpm", 2): (75.8850, 74.4454, 78.5547),
+    ("velocity+mccpm", 3): (43.2597, 34.4584, 24.5886),
+    ("computed_force+mccpm", 3): (28.2688, 36.7982, 45.8500),
+    ("velocity+mccpm", 4): (183.4489, 181.3060, 91.3014),
+    ("computed_force+mccpm", 4): (74.4102, 89.7602, 81.6863),
 }
+#: our trajectory → the thesis' chapter-4 trajectory number whose Table 4.5 row it is (the
+#: captions' off-by-one reading, docs/EQUATIONS.md "T2 and T3"): our T1 (the circle z = 650 mm,
+#: π/15, 1.2π — ch. 2's Trajectory 1) is Fig. 4.7(b)'s "Trajectory 2"; our T2 (ramp + slow β sine,
+#: ch. 2's Trajectory 2) is Fig. 4.6(c)'s "Trajectory 3"; T4 is T4. The thesis' Trajectory 1
+#: did not survive (Table 4.4 is lost).
+THESIS_NUMBER = {"T1": 2, "T2": 3, "T4": 4}
+THESIS = {(strategy, ours): THESIS_ROWS[(strategy, number)]
+          for ours, number in THESIS_NUMBER.items() for strategy in ("velocity+mccpm", "computed_force+mccpm")}
 THESIS_K1_MM = 0.02                 # V/(mm/s), the rig's k1 (mean of 0.0206, 0.0191, 0.0202)
 DURATION, SHORT_DURATION = 10.0, 2.0
 CONTOUR_WINDOW = 0.3                # s: the desired-path search window of the contour error
@@ -153,23 +162,27 @@ def run_one(strategy, trajectory, every, duration, variant="platform3", valve_sc
     rates = np.array([model.actuator_lengths(q, qd)[1] for q, qd in
                       zip(log["q_ref"], [ref(t)[1] for t in log["t"]])])
     # the machine's true cylinder lengths (the ground truth; with ideal sensors the measured ones)
-    m = tracking_metrics(log["t"], log["length_true"], log["length_ref"], rates, log["volts"], model.hyd.input_range)
+    m = tracking_metrics(log["t"], log["length_true"], log["length_ref"], rates, log["volts"], model.hyd.input_range,
+                         kinds=["prismatic"] * 3)
     contour = contour_distance(log["length_true"], log["length_ref"], model.dt)
     from hydro_sim.mismatch import describe, parse
     run = {"controller": strategy, "trajectory": trajectory, "plant": variant, "disturbance": spec.disturbance,
            "mismatch": describe(parse(mismatch)), "sensors": sensors or "ideal", "seed": int(seed),
            "control_period_ms": every * model.dt * 1e3, "duration_s": duration,
            "iae": m["iae"], "rms": m["rms"], "max_error": m["max_error"], "rho": m["rho"],
+           "rho_settled": m["rho_settled"]["prismatic"], "settle_s": m["settle_s"],
            "saturation_fraction": m["saturation_fraction"],
            "iae_mm_s": [1e3 * x for x in m["iae"]],
            "contour_iae_mm_s": float(1e3 * contour.sum() * model.dt),
            "contour_rms_mm": float(1e3 * np.sqrt(np.mean(contour ** 2))),
            "contour_max_mm": float(1e3 * contour.max()),
            "thesis_iae_mm_s": list(THESIS.get((strategy, trajectory), ())) or None,
+           "thesis_trajectory": THESIS_NUMBER.get(trajectory),
            "k1": np.atleast_1d(spec.gains["k1"]).tolist(),
            "k2": np.atleast_1d(spec.gains.get("k2", 0.0)).tolist(),
            "wall_time": wall, "transport": "in-process" if transport is None else getattr(transport, "name", "custom"),
-           "units": {"iae": "m·s", "rms": "m", "max_error": "m", "rho": "s", "iae_mm_s": "mm·s"}}
+           "units": {"iae": "m·s", "rms": "m", "max_error": "m", "rho": "s", "rho_settled": "m per m/s",
+                     "iae_mm_s": "mm·s"}}
     return run, log
 
 
@@ -242,14 +255,18 @@ def table(runs, cal_tables, duration) -> str:
     for variant, t in cal_tables.items():
         lines += [f"## Calibrated k1, k2 ({variant}) beside the thesis' measured values", "", t, ""]
     lines += ["## IAE per cylinder (mm·s), contour error, valve saturation", "",
-              "| plant | T | Ts ms | controller | IAE cyl 1 / 2 / 3 | thesis 4.5(b) | contour ∫ mm·s | contour max mm | saturated |",
-              "|---|---|---|---|---|---|---|---|---|"]
+              "The thesis column is Table 4.5(b)'s row of the thesis' trajectory number in brackets "
+              "(our T1 = its Trajectory 2, our T2 = its 3: docs/EQUATIONS.md); ratio = ours / the rig's per cylinder.", "",
+              "| plant | T | Ts ms | controller | IAE cyl 1 / 2 / 3 | thesis 4.5(b) | ratio ours/rig | contour ∫ mm·s | contour max mm | ρ | saturated |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in runs:
         th = r["thesis_iae_mm_s"]
-        th = " / ".join(f"{x:.2f}" for x in th) if th else "—"
+        ratio = " / ".join(f"{a / b:.2f}" for a, b in zip(r["iae_mm_s"], th)) if th else "—"
+        th = f"[{r.get('thesis_trajectory')}] " + " / ".join(f"{x:.2f}" for x in th) if th else "—"
+        rho = r.get("rho_settled", r["rho"])
         lines.append(f"| {r['plant']} | {r['trajectory']} | {r['control_period_ms']:g} | {LABELS[r['controller']]} | "
-                     + " / ".join(f"{x:.2f}" for x in r["iae_mm_s"]) + f" | {th} | {r['contour_iae_mm_s']:.2f} | "
-                     f"{r['contour_max_mm']:.2f} | {100 * np.mean(r['saturation_fraction']):.0f} % |")
+                     + " / ".join(f"{x:.2f}" for x in r["iae_mm_s"]) + f" | {th} | {ratio} | {r['contour_iae_mm_s']:.2f} | "
+                     f"{r['contour_max_mm']:.2f} | {rho:.2e} | {100 * np.mean(r['saturation_fraction']):.0f} % |")
     lines += ["", "## The thesis' claims", ""]
     lines += claims(runs)
     return "\n".join(lines) + "\n"
@@ -281,6 +298,8 @@ def plots(out, logs, trajectories):
     plt = pyplot()
     for variant in sorted({k[0] for k in logs}):
         for traj in trajectories:
+            if not any((variant, traj, 10, strat) in logs for strat in STRATEGIES):
+                continue                                  # not run (--only)
             fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
             first = True
             for strat in STRATEGIES:
