@@ -231,3 +231,35 @@ def test_calibration_sees_the_machine_valves_not_the_model():
     nominal = calibrate(model, loads=())
     on_machine = calibrate(model, loads=(), machine=M.machine_description("platform3", "valve_flow_gain=-15%"))
     np.testing.assert_allclose(on_machine["k1"], nominal["k1"] / 0.85, rtol=0.01)
+
+
+def test_sensors_sample_every_step_whether_read_or_not():
+    """A delayed reading taken only now and then is still d_m steps old (not the last one read)."""
+    m = Machine(load_plant("platform3"), sensor_set(measurement_delay=1))
+    truths = []
+    for k in range(6):
+        truths.append(m.plant.outputs())
+        m.set_valves(np.full(3, 5.0))
+        m.step()
+    assert np.array_equal(m.measure().q, truths[-1].q)          # step 6's reading is step 5's state
+
+
+def test_hdhsm_tracking_ranking_supply_and_degradation_on_the_realistic_rig(tmp_path):
+    """hdhsm-tracking --short, ideal and with --mismatch typical --sensors rig: backstepping keeps
+    the smallest settled ρ on the revolute joints on both rigs (observed 3.4e-2 / 5.0e-2 rad per
+    rad/s against PID 5.3e-2 / 9.7e-2 and computed force 6.2e-2 / 9.4e-2); every controller's ρ
+    grows on the realistic rig (observed +45 … +116 %); the pump line stays between 200 bar and
+    the relief's full-open 270 bar (observed min 221–250, mean 249–260)."""
+    from hydro_control.experiments import hdhsm_tracking as H
+    ideal = {r["controller"]: r for r in H.run(tmp_path / "ideal", short=True)}
+    real = {r["controller"]: r for r in H.run(tmp_path / "real", short=True, mismatch="typical", sensors="rig")}
+    for runs in (ideal, real):
+        rho = {c: runs[c]["rho_settled"]["revolute"] for c in ("pid_position", "computed_force", "backstepping")}
+        assert min(rho, key=rho.get) == "backstepping", rho
+        for c in rho:
+            sup = runs[c]["supply_pressure_bar"]
+            assert 200.0 <= sup["min"] <= sup["mean"] <= 270.0, (c, sup)
+    for c in ("pid_position", "computed_force", "backstepping"):
+        assert real[c]["rho"] > 1.2 * ideal[c]["rho"], (c, ideal[c]["rho"], real[c]["rho"])
+        assert real[c]["sensors"] == "rig" and "bulk_modulus" in real[c]["mismatch"]
+    assert (tmp_path / "real" / "series" / "backstepping.csv").is_file()

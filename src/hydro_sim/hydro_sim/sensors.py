@@ -235,7 +235,10 @@ class Machine:
         return u
 
     def step(self):
+        """One plant step with the command that reaches the valves now. The sensors sample every
+        step, read or not (the delay line and the pressure filters advance)."""
         if not self.ideal:
+            self.measure()
             self.plant.set_valves(self.applied())
         return self.plant.step()
 
