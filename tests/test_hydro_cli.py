@@ -367,3 +367,38 @@ def test_view_refuses_what_it_cannot_show_with_one_line(tmp_path):
     from hydro_common.errors import ModelError
     with pytest.raises(ModelError, match="not an actuator bench"):
         scene_for("hydroid_bench")
+
+
+def test_realistic_rig_over_dds_recorded_and_reported_with_any_signal(tmp_path):
+    """Issue 19: the four-process platform3 loop with the plant as a mismatched machine behind the
+    thesis rig's sensors: the bag holds what the sensors measured (no velocities, no pressures)
+    and the ground truth; hydro report plots chosen signals with units and exports every signal."""
+    import csv
+    scenario = yaml.safe_load((REPO / "config/scenarios/platform3_closed_loop.yaml").read_text())
+    scenario["nodes"][0]["parameters"].update(mismatch="typical", sensors="rig", seed=3)
+    path = tmp_path / "realistic.yaml"
+    path.write_text(yaml.safe_dump(scenario))
+    out = subprocess.run([HYDRO, "launch", str(path), "--duration", "0.3", "--record", str(tmp_path / "bag"),
+                          "--log-dir", str(tmp_path / "logs"), "--quiet"], capture_output=True, text=True, timeout=240)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "machine mismatch: typical; sensors: rig" in (tmp_path / "logs" / "plant.log").read_text()
+    rep = subprocess.run([HYDRO, "report", str(tmp_path / "bag"), "--out", str(tmp_path / "report"), "--signals",
+                          "q,error,q_true,volts", "--csv", str(tmp_path / "run.csv")],
+                         capture_output=True, text=True, timeout=120)
+    assert rep.returncode == 0, rep.stderr
+    assert (tmp_path / "report" / "signals.png").stat().st_size > 0
+    rows = list(csv.DictReader((tmp_path / "run.csv").open()))
+    assert len(rows) > 200
+    names = ["z", "alpha", "beta"]
+    for r in rows[5:]:
+        for j in names:
+            q, q_d, err = float(r[f"q_{j}"]), float(r[f"q_d_{j}"]), float(r[f"error_{j}"])
+            if q_d == q_d:                                          # a reference at that time
+                assert err == pytest.approx(q - q_d, rel=1e-7, abs=1e-10)   # CSV: 9 digits
+            assert abs(q - float(r[f"q_true_{j}"])) < 2e-3          # a reading near the truth …
+        assert float(r["qd_z"]) != float(r["qd_z"])                 # … and no velocity sensor: NaN
+        assert float(r["p_a_actuator1"]) != float(r["p_a_actuator1"])
+    assert any(float(r["q_z"]) != float(r["q_true_z"]) for r in rows)   # quantised, noisy
+    bad = subprocess.run([HYDRO, "report", str(tmp_path / "bag"), "--out", str(tmp_path / "r2"), "--signals", "qq"],
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 1 and "unknown signal 'qq'" in bad.stderr and "Traceback" not in bad.stderr

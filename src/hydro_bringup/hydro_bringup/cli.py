@@ -5,7 +5,8 @@
   hydro param list | dump NODE | get | describe NODE NAME | set NODE NAME VALUE   like ros2 param
   hydro topic list | echo TOPIC [--once] [--field F] | hz TOPIC | pub TOPIC TYPE VALUES
   hydro bag record -o DIR (-a | TOPICS...) [--storage mcap|sqlite3] | info DIR | play DIR [--rate R] [--loop] [--topics ...] [--clock]
-  hydro report BAG --out DIR                       results table and plots of a recorded run
+  hydro report BAG --out DIR [--signals q,error,p_a,volts] [--csv FILE]
+                                                   results table and plots of a recorded run, any signal, CSV
   hydro experiment NAME [--out DIR] [--short] [--transport inprocess|dds] [--only GLOB]
                   [--mismatch SET|key=value,…] [--sensors ideal|rig] [--seed N]
                                                    the seeds' experiments (hydro_control, hydro_studies)
@@ -85,6 +86,9 @@ def build_parser():
     p = sub.add_parser("report", help="results table and plots of a recorded run")
     p.add_argument("bag")
     p.add_argument("--out", default="results/report")
+    p.add_argument("--signals", default=None, help="comma-separated signals to plot into signals.png "
+                   "(q, q_d, error, q_true, qd, effort, p_a, p_b, spool, length, velocity, volts)")
+    p.add_argument("--csv", default=None, help="export every signal to this CSV file")
     p = sub.add_parser("experiment", help="the seeds' control experiments (metrics.json, table, plots)")
     p.add_argument("name", nargs="?", help="experiment (omit to list them)")
     p.add_argument("--out", default=None, help="output folder (default results/<name>)")

@@ -87,6 +87,10 @@ class BagRun:
     ref: dict = field(default_factory=dict)
     desired: dict = field(default_factory=dict)
     cmd: dict = field(default_factory=dict)
+    #: the plant's ground_truth/joint_states and ground_truth/hydraulics/state (a machine with
+    #: sensors other than ideal), kept apart from what the sensors measured
+    truth_joints: list = field(default_factory=list)
+    truth_hyd: list = field(default_factory=list)
 
 
 def _stamp(msg) -> float:
@@ -113,11 +117,21 @@ def read_run(path) -> BagRun:
                         and not topic.endswith("hydraulics/state"):
                     continue
                 msg = reader.deserialize(raw, conn.msgtype)
+                truth = "ground_truth/" in topic
                 try:
-                    if leaf == "joint_states":
+                    if truth and leaf == "joint_states":
+                        run.truth_joints.append((_stamp(msg), np.array(msg.position, dtype=float),
+                                                 np.array(msg.velocity, dtype=float)))
+                    elif truth:
+                        (_, t), values = HYDRAULICS.read(msg)
+                        run.truth_hyd.append((t, values.copy()))
+                    elif leaf == "joint_states":
                         run.names = list(msg.name)
-                        run.joints.append((_stamp(msg), np.array(msg.position, dtype=float),
-                                           np.array(msg.velocity, dtype=float), np.array(msg.effort, dtype=float)))
+                        position = np.array(msg.position, dtype=float)
+                        velocity = np.array(msg.velocity, dtype=float)    # empty: not measured
+                        run.joints.append((_stamp(msg), position,
+                                           velocity if velocity.size else np.full(position.size, np.nan),
+                                           np.array(msg.effort, dtype=float)))
                     elif leaf == "desired_joint_states":
                         run.desired[round(_stamp(msg) * 1e6)] = np.array(msg.position, dtype=float)
                     elif leaf == "reference":
