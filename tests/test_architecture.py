@@ -185,7 +185,7 @@ def test_every_controller_runs_on_the_model_and_the_measurements_alone(name, rob
     merged.update(gains or {})
     controller = make_controller(name, _ModelOnly(model), merged, model.dt)
     mismatch = "friction=x2,valve_flow_gain=-15%"
-    machine = Machine(load_plant(machine_description(robot, mismatch)), "rig" if robot != "hydroid_bench" else None)
+    machine = Machine(load_plant(machine_description(robot, mismatch)), "rig")
     ff = None
     if controller.needs_feedforward:
         from hydro_dynamics.feedforward import load_feedforward

@@ -32,3 +32,19 @@ hydraulics:
         input_range: 15.0           # ±15 V saturation (≙ ±15 mA)
         driver_lag: 0.01            # voltage → current 1/(0.01 s + 1)
         dynamics: {order: 2, omega_n: 30.0, zeta: 0.8}      # ω_n 30 rad/s, ζ 0.8
+# Sensors (hydro_sim.sensors; `ideal` built in). `rig`: seed 002's test bench (Table II, §VI): an
+# ASM magnetic linear position sensor over 0–50 cm and Keller Series 4 LC pressure sensors up to
+# 1000 bar, read by a 12-bit A/D board that also drives the servo valve (12-bit D/A over ±15 V);
+# no velocity sensor. From the seed: ranges and the 12 bits (0.5 m/4096 = 0.122 mm, 1000 bar/4096 =
+# 0.244 bar, 30 V/4096 = 7.3 mV). ASSUMED: no noise beyond the quantisation. The force loop's
+# sensor is the load spring's K·(x − x₀) from the measured position (the seed's load cell is not
+# modelled as its own sensor).
+sensors:
+  rig:
+    source: "seed 002 Table II and §VI: 0–50 cm position sensor, 1000 bar pressure sensors, 12-bit A/D and D/A"
+    prismatic: {resolution: 1.22e-4}
+    cylinder: {resolution: 1.22e-4}
+    joint_velocity: {measured: false}
+    actuator_velocity: {measured: false}
+    pressure: {resolution: 2.44e+4, range: [0.0, 1.0e+8]}
+    valve: {resolution: 7.3e-3}

@@ -64,3 +64,19 @@ hydraulics:
     G5: {type: motor, displacement_cm3_rev: 10.0, volume_a: 1.0e-4, volume_b: 1.0e-4,
          friction: {coulomb: 0.5, viscous: 0.2},
          valve: {rated_flow: 4.0e-5, rated_pressure_drop: 3.5e6, dynamics: {order: 2, omega_n: 400.0, zeta: 0.7}}}
+# Sensors (hydro_sim.sensors; `ideal` built in). `rig`: seed 003's platform (§5: "joint angle
+# sensors, high-performance servo valve, high precision pressure sensors", a Quanser acquisition
+# card). ASSUMED (the seed gives no numbers): 16-bit conversion of the joint angles over a turn
+# (95.9 µrad), 10 µm on the cylinders, 0.2 bar pressure noise, the card's 16-bit D/A over ±10 V
+# (0.31 mV), no velocity sensors, one 1 ms step of delay on the measurements.
+sensors:
+  rig:
+    source: "seed 003 §5 (joint angle and pressure sensors, Quanser card); resolutions and noise ASSUMED"
+    revolute: {resolution: 9.587e-5}
+    motor: {resolution: 9.587e-5}
+    cylinder: {resolution: 1.0e-5}
+    joint_velocity: {measured: false}
+    actuator_velocity: {measured: false}
+    pressure: {noise: 2.0e+4}
+    valve: {resolution: 3.05e-4}
+    measurement_delay: 1

@@ -39,3 +39,23 @@ def progress(i: int, n: int, label: str, started: float | None = None) -> None:
     elif i < n:
         sys.stderr.write(f"run {i + 1}/{n}{eta}: {label}\n")
     sys.stderr.flush()
+
+
+def write_series(path, log: dict) -> None:
+    """A run's time series (the arrays of a hydro_control.runner.RunLog, or any dict of arrays with
+    a ``t``) as CSV beside an experiment's metrics.json: t, then <name>_<column> per array."""
+    import pathlib
+
+    import numpy as np
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    t = np.asarray(log["t"], dtype=float)
+    header, cols = ["t"], [t[:, None]]
+    for name, values in log.items():
+        a = np.asarray(values)
+        if name == "t" or a.dtype.kind not in "fiub" or a.shape[:1] != t.shape:
+            continue
+        a = a.reshape(len(t), -1).astype(float)
+        header += [name] if a.shape[1] == 1 else [f"{name}_{i + 1}" for i in range(a.shape[1])]
+        cols.append(a)
+    np.savetxt(path, np.hstack(cols), delimiter=",", header=",".join(header), comments="", fmt="%.9g")

@@ -31,7 +31,7 @@ import time
 
 import numpy as np
 
-from . import progress
+from . import progress, write_series
 
 NAME = "adaptive"
 DESCRIPTION = "thesis ch. 6: adaptive computed force on platform3 with unknown leg friction; estimates vs truth, IAE before/after"
@@ -165,6 +165,7 @@ def run(out: pathlib.Path, short: bool = False) -> list[dict]:
         r, log, rec = run_one(key, duration, model, cal)
         runs.append(r)
         logs[key], recs[key] = log, rec
+        write_series(out / "series" / f"{key}.csv", log)
     progress(len(CONTROLLERS), len(CONTROLLERS), "done")
     (out / "metrics.json").write_text(json.dumps(runs, indent=1))
     (out / "table.md").write_text(table(runs, duration))

@@ -28,7 +28,7 @@ import numpy as np
 from ..metrics import tracking_metrics
 from ..pid import PIDForce, PIDPosition, load_gains
 from ..runner import run_closed_loop
-from . import progress
+from . import progress, write_series
 
 NAME = "hydroid-pid"
 DESCRIPTION = "seed 002: PID position (20 mm step) and force control on the HYDROïD bench, seed gains vs relay-tuned"
@@ -188,6 +188,7 @@ def run(out: pathlib.Path, short: bool = False) -> list[dict]:
         nonlocal i
         runs.append(result[0])
         logs[key] = result[1]
+        write_series(out / "series" / f"{key}.csv", result[1])
         i += 1
         progress(i, plan, key)
 
