@@ -36,3 +36,41 @@ def test_short_experiment_from_the_command_line(name, tmp_path):
     # tracking runs carry the metrics (identification runs, e.g. a relay test, carry their own)
     tracking = [e for e in runs if {"iae", "rms", "max_error"} <= set(e)]
     assert tracking, [sorted(e) for e in runs]
+
+
+def test_only_matching_nothing_is_an_error_that_lists_the_runs(tmp_path):
+    run = subprocess.run([HYDRO, "experiment", "thesis-table45", "--short", "--only", "platform9/*", "--out",
+                          str(tmp_path)], capture_output=True, text=True, timeout=540)
+    assert run.returncode == 2 and "matches no run" in run.stderr and "Traceback" not in run.stderr
+    assert "platform3-thesis-valves/T1/10/computed_force+mccpm" in run.stderr
+
+
+def test_bad_mismatch_and_sensors_are_one_line_each(tmp_path):
+    run = subprocess.run([HYDRO, "experiment", "thesis-table45", "--short", "--mismatch", "frictoin=x2", "--out",
+                          str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 2 and "did you mean 'friction'" in run.stderr and "Traceback" not in run.stderr
+    run = subprocess.run([HYDRO, "experiment", "hydroid-pid", "--short", "--mismatch", "typical", "--out",
+                          str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 2 and "does not take --mismatch" in run.stderr
+
+
+def test_realistic_short_table45_writes_series_and_says_which_claims_hold(tmp_path):
+    """One --short run on the realistic rig: the table names the rig, says which claims hold, and
+    the run's time series is beside metrics.json with the true, measured and desired lengths."""
+    import numpy as np
+    run = subprocess.run([HYDRO, "experiment", "thesis-table45", "--short", "--only", "platform3-thesis-valves/T1/10/*",
+                          "--mismatch", "typical", "--sensors", "rig", "--out", str(tmp_path)],
+                         capture_output=True, text=True, timeout=540)
+    assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
+    assert "sensors rig" in run.stdout and "Which of the thesis' claims hold here" in run.stdout
+    assert "run 4/4" in run.stderr                                 # progress, one line per run
+    runs = json.loads((tmp_path / "metrics.json").read_text())
+    assert len(runs) == 4 and all(r["sensors"] == "rig" and "friction ×2" in r["mismatch"] for r in runs)
+    assert all(r["thesis_trajectory"] == 2 for r in runs)
+    series = tmp_path / "series" / "platform3-thesis-valves_T1_10ms_computed_force.csv"
+    header = series.read_text().split("\n", 1)[0].split(",")
+    data = np.loadtxt(series, delimiter=",", skiprows=1)
+    col = {name: i for i, name in enumerate(header)}
+    measured, true = data[:, col["length_1"]], data[:, col["length_true_1"]]
+    assert 0 < np.abs(measured - true).max() < 1e-3                # quantised, noisy, delayed
+    assert np.all(np.isnan(data[:, col["qd_1"]]))                  # no velocity sensor on the rig

@@ -2,10 +2,14 @@
 
 A controller is a plain class: ``Controller(model, gains, dt)``, ``reset()``, and a pure
 ``update(measurement, reference, feedforward) -> volts`` for one control step. ``model`` is the
-plant object of :func:`hydro_sim.plant.load_plant` for the same robot — the controllers use its robot
-or platform model, its :class:`~hydro_sim.hydraulics.HydraulicSystem` (actuator records, fluid,
-valve input ranges) and its transmissions (:meth:`actuator_lengths`), never a copy of their numbers;
-they never step it. Inputs per step (the topic contract, docs/topics.md):
+*nominal* model of the robot — a plant object of :func:`hydro_sim.plant.load_plant` loaded from the
+robot's description, never the machine the plant simulates (which may differ: hydro_sim.mismatch).
+The controllers use its robot or platform model, its :class:`~hydro_sim.hydraulics.HydraulicSystem`
+(actuator records, fluid, valve input ranges) and its transmissions (:meth:`actuator_lengths`);
+they never step it or read its state (tests/test_architecture.py). :meth:`Controller.control` is
+the step the node and the runner take: the velocities the machine does not measure (NaN) estimated
+from the positions (hydro_control.estimation), then ``update``. Inputs per step (the topic
+contract, docs/topics.md):
 
 * :class:`Measurement` — ``joint_states`` (q, q̇) and ``hydraulics/state`` (p_A, p_B, spool, length,
   velocity per actuator) of one step;

@@ -30,6 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
+from . import progress, write_series
+
 NAME = "hdhsm-tracking"
 DESCRIPTION = "hdhsm7 + 3 t load on the seed-000 drives: PID, computed force + NERM, backstepping, ideal actuator"
 ROBOT = "hdhsm7"
@@ -203,14 +205,13 @@ def run(out: Path, short: bool = False, mismatch=None, sensors: str | None = Non
                      stabiliser_torque_fraction=fb.tolist(), reproduces=bool(max(ideal["max_error"]) <= 1e-4))
         runs.append(ideal)
         logs[label] = (t, q, q_d)
-    from . import progress
     started = time.perf_counter()
     for i, name in enumerate(CONTROLLERS):
         progress(i, len(CONTROLLERS), name, started)
         met, log = closed_loop_run(name, t_end, mismatch=mismatch, sensors=sensors, seed=seed)
         runs.append(met)
         logs[name] = (log["t"], log["q_true"], log["q_ref"])
-        _series(out / "series" / f"{name}.csv", log, robot.joint_names)
+        write_series(out / "series" / f"{name}.csv", log)
     progress(len(CONTROLLERS), len(CONTROLLERS), "done", started)
     (out / "metrics.json").write_text(json.dumps(runs, indent=2))
     (out / "table.md").write_text(table(runs))
@@ -225,16 +226,6 @@ SEED_NOTE = {
     "computed_force": "as PID; thesis ch. 4 (platform): computed force lowers the error under load",
     "backstepping": "seed 003 (5-DOF lab arm): < 1° in the stable stage, ±10 V never saturated",
 }
-
-
-def _series(path: Path, log: dict, joints) -> None:
-    """One run's time series: t, per joint the true, measured and desired position, the volts, the
-    supply pressure (Pa)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    cols = [log["t"][:, None], log["q_true"], log["q"], log["q_ref"], log["volts"], log["p_supply"][:, None]]
-    names = (["t"] + [f"{k}_{j}" for k in ("q_true", "q", "q_ref") for j in joints]
-             + [f"volts_{i + 1}" for i in range(log["volts"].shape[1])] + ["p_supply"])
-    np.savetxt(path, np.hstack(cols), delimiter=",", header=",".join(names), comments="", fmt="%.9g")
 
 
 def table(runs) -> str:

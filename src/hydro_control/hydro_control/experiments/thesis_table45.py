@@ -32,7 +32,7 @@ import time
 
 import numpy as np
 
-from . import progress
+from . import progress, write_series
 
 NAME = "thesis-table45"
 DESCRIPTION = "seed 001 Table 4.5: velocity / computed force / MCCPM on platform3 (38.5 kg), T1–T4, IAE per cylinder"
@@ -237,18 +237,6 @@ def run(out: pathlib.Path, short: bool = False, transport=None, only: str | None
     return runs
 
 
-def write_series(path: pathlib.Path, log: dict) -> None:
-    """One run's time series as CSV: t, per cylinder the true, measured and desired length (m), the
-    valve volts (V), and the measured chamber pressures (Pa; NaN where the rig has no transducer)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    n = log["length"].shape[1]
-    cols = [("t", log["t"][:, None])]
-    for key in ("length_true", "length", "length_ref", "volts", "p_a", "p_b"):
-        cols.append((key, log[key]))
-    header = ",".join(["t"] + [f"{k}_{i + 1}" for k, _ in cols[1:] for i in range(n)])
-    np.savetxt(path, np.hstack([c for _, c in cols]), delimiter=",", header=header, comments="", fmt="%.9g")
-
-
 def table(runs, cal_tables, duration) -> str:
     rig = f"mismatch {runs[0]['mismatch']}, sensors {runs[0]['sensors']}" if runs else ""
     lines = [f"# thesis-table45 — seed 001 Table 4.5 on the simulated platform ({duration:g} s per run; {rig})", ""]
@@ -278,6 +266,7 @@ def claims(runs) -> list[str]:
     out = ["| plant | T | Ts ms | ΣIAE velocity → + computed force | ΣIAE vel+MCCPM → CF+MCCPM | contour ∫ velocity → + MCCPM | contour ∫ CF → CF + MCCPM |",
            "|---|---|---|---|---|---|---|"]
     keys = sorted({k[:3] for k in by})
+    held = []
     for k in keys:
         g = {s: by.get(k + (s,)) for s in STRATEGIES}
         if any(v is None for v in g.values()):
@@ -290,6 +279,17 @@ def claims(runs) -> list[str]:
         out.append(f"| {k[0]} | {k[1]} | {k[2]:g} | {ch(s['velocity'], s['computed_force'])} | "
                    f"{ch(s['velocity+mccpm'], s['computed_force+mccpm'])} | {ch(c['velocity'], c['velocity+mccpm'])} | "
                    f"{ch(c['computed_force'], c['computed_force+mccpm'])} |")
+        held.append((s["computed_force"] < s["velocity"], s["computed_force+mccpm"] < s["velocity+mccpm"],
+                     c["velocity+mccpm"] < c["velocity"], c["computed_force+mccpm"] < c["computed_force"]))
+    if held:
+        names = ("computed force lowers the summed IAE of velocity control (thesis Table 4.5(a), §4.6)",
+                 "computed force lowers the summed IAE of velocity + MCCPM (Table 4.5(b))",
+                 "MCCPM lowers the contour error of velocity control (ch. 3)",
+                 "MCCPM lowers the contour error of computed force (ch. 3)")
+        out += ["", "Which of the thesis' claims hold here (plant × trajectory × control period groups):", ""]
+        for i, name in enumerate(names):
+            n = sum(h[i] for h in held)
+            out.append(f"- {name}: {'holds' if n == len(held) else 'holds in'} {n} of {len(held)}")
     return out
 
 
