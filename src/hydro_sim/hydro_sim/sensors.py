@@ -24,7 +24,7 @@ reproduces the exact plant outputs):
 
 The joint efforts of ``joint_states`` are the plant's computed ones (no controller reads them).
 Noise comes from one numpy Generator (PCG64) seeded with ``seed``; the draws happen once per plant
-step in a fixed order, so a run is reproducible sample by sample.
+step in a fixed order (only for the sensors with noise), so a run is reproducible sample by sample.
 """
 from __future__ import annotations
 
@@ -81,24 +81,28 @@ def play(y, u, width):
 
 
 class _Position:
-    """Per-coordinate arrays of a bank of position sensors."""
+    """Per-coordinate arrays of a bank of position sensors (work only where a term is non-zero)."""
 
     def __init__(self, sensors):
         self.offset = np.array([s.offset for s in sensors], dtype=float)
         self.noise = np.array([s.noise for s in sensors], dtype=float)
         self.resolution = np.array([s.resolution for s in sensors], dtype=float)
-        self.quantised = bool(np.any(self.resolution > 0))
+        self.has_offset, self.noisy = bool(np.any(self.offset)), bool(np.any(self.noise))
+        self.q_idx = np.flatnonzero(self.resolution > 0)
+        self.q_res = self.resolution[self.q_idx]
 
     def read(self, x, rng):
-        y = x + self.offset + self.noise * rng.standard_normal(x.shape[0])
-        if self.quantised:
-            r = self.resolution
-            y = np.where(r > 0, r * np.round(y / np.where(r > 0, r, 1.0)), y)
+        y = x + self.offset if self.has_offset else x.copy()
+        if self.noisy:
+            y += self.noise * rng.standard_normal(x.shape[0])
+        if self.q_idx.size:
+            y[self.q_idx] = self.q_res * np.round(y[self.q_idx] / self.q_res)
         return y
 
 
 class Sensors:
-    """A sensor set for one plant: :meth:`read` turns true outputs into a reading (one draw per call)."""
+    """A sensor set for one plant: :meth:`read` turns true outputs into a reading (the noise drawn
+    once per call, for the sensors that have noise, in a fixed order)."""
 
     def __init__(self, spec: SensorSet, plant, dt: float):
         self.spec = spec
@@ -112,34 +116,38 @@ class Sensors:
         self.alpha = float(np.exp(-2.0 * np.pi * p.bandwidth * dt)) if p.bandwidth > 0 else 0.0
         self.p_state = None
         self.range = None if p.range is None else (float(p.range[0]), float(p.range[1]))
+        self.nan_q, self.nan_x = np.full(len(kinds), np.nan), np.full(len(motor), np.nan)
 
     def _pressure(self, raw, state, rng):
-        y = self.alpha * state + (1.0 - self.alpha) * raw
-        out = y + self.spec.pressure.noise * rng.standard_normal(raw.shape[0])
-        out = quantise(out, self.spec.pressure.resolution)
+        y = self.alpha * state + (1.0 - self.alpha) * raw if self.alpha > 0 else raw
+        p = self.spec.pressure
+        out = y + p.noise * rng.standard_normal(raw.shape[0]) if p.noise > 0 else y.copy()
+        if p.resolution > 0:
+            out = quantise(out, p.resolution)
         if self.range is not None:
-            out = np.clip(out, *self.range)
+            np.clip(out, *self.range, out=out)
         return y, out
+
+    def _velocity(self, v, sensor, nan, rng):
+        if not sensor.measured:
+            return nan.copy()
+        return v + sensor.noise * rng.standard_normal(v.shape[0]) if sensor.noise > 0 else v.copy()
 
     def read(self, o: PlantOutputs, rng) -> PlantOutputs:
         s = self.spec
         q = self.joint.read(o.q, rng)
-        qd_noise = rng.standard_normal(o.qd.shape[0])
-        qd = o.qd + s.joint_velocity.noise * qd_noise if s.joint_velocity.measured else np.full_like(o.qd, np.nan)
+        qd = self._velocity(o.qd, s.joint_velocity, self.nan_q, rng)
         x = self.actuator.read(o.position, rng)
-        xd_noise = rng.standard_normal(o.velocity.shape[0])
-        xd = (o.velocity + s.actuator_velocity.noise * xd_noise if s.actuator_velocity.measured
-              else np.full_like(o.velocity, np.nan))
-        if self.p_state is None:                     # the transducer starts settled
-            self.p_state = (o.p_a.copy(), o.p_b.copy())
-        fa, p_a = self._pressure(o.p_a, self.p_state[0], rng)
-        fb, p_b = self._pressure(o.p_b, self.p_state[1], rng)
-        self.p_state = (fa, fb)
+        xd = self._velocity(o.velocity, s.actuator_velocity, self.nan_x, rng)
         if not s.pressure.measured:
-            p_a, p_b = np.full_like(p_a, np.nan), np.full_like(p_b, np.nan)
-        spool = self.spool.read(o.spool, rng)
-        if not s.spool_measured:
-            spool = np.full_like(spool, np.nan)
+            p_a, p_b = self.nan_x.copy(), self.nan_x.copy()
+        else:
+            if self.p_state is None:                     # the transducer starts settled
+                self.p_state = (o.p_a.copy(), o.p_b.copy())
+            fa, p_a = self._pressure(o.p_a, self.p_state[0], rng)
+            fb, p_b = self._pressure(o.p_b, self.p_state[1], rng)
+            self.p_state = (fa, fb)
+        spool = self.spool.read(o.spool, rng) if s.spool_measured else self.nan_x.copy()
         return PlantOutputs(q, qd, o.effort.copy(), p_a, p_b, spool, x, xd, x + self.retracted)
 
 
