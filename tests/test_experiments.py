@@ -74,3 +74,23 @@ def test_realistic_short_table45_writes_series_and_says_which_claims_hold(tmp_pa
     measured, true = data[:, col["length_1"]], data[:, col["length_true_1"]]
     assert 0 < np.abs(measured - true).max() < 1e-3                # quantised, noisy, delayed
     assert np.all(np.isnan(data[:, col["qd_1"]]))                  # no velocity sensor on the rig
+
+
+def test_calibrate_on_the_machine_writes_a_gains_file_the_registry_reads(tmp_path):
+    """hydro calibrate: k1 identified on a machine whose valves pass 15 % less is the model's / 0.85
+    (no-load velocity ∝ flow gain; 1 %), and the file is a valid gains file with every other gain."""
+    import numpy as np
+    from hydro_control.calibration import calibrate
+    from hydro_control.registry import read_gains_file
+    from hydro_sim.plant import load_plant
+    out = tmp_path / "gains.yaml"
+    run = subprocess.run([HYDRO, "calibrate", "platform3", "--mismatch", "valve_flow_gain=-15%", "--out", str(out)],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    gains = read_gains_file(out, "platform3", "computed_force")
+    assert set(gains) == {"k1", "k2", "Kp"}
+    nominal = calibrate(load_plant("platform3"))["k1"]
+    np.testing.assert_allclose(gains["k1"], nominal / 0.85, rtol=0.01)
+    bad = subprocess.run([HYDRO, "calibrate", "platform3", "--sensors", "rgi"], capture_output=True, text=True,
+                         timeout=120)
+    assert bad.returncode == 2 and "no sensor set 'rgi'" in bad.stderr and "Traceback" not in bad.stderr

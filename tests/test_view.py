@@ -141,9 +141,13 @@ def test_live_view_follows_a_running_lockstep_loop(launch, domain_id, tmp_path):
     with ViewPage(url) as page:
         box = page.scene_box()
         end = time.monotonic() + 60
-        while page.shown_time() != page.shown_time() or page.shown_time() < 0.1:
+        shown = page.shown_time()
+        # read once per check: two reads of a page that updates between them differ (the check
+        # `shown_time() != shown_time()`, meant for NaN, then never ended on a fast machine)
+        while not shown >= 0.1:                       # NaN (no state yet) or the first instants
             assert time.monotonic() < end, "the live page shows no state\n" + proc.log() + run.log()
             page.page.wait_for_timeout(200)
+            shown = page.shown_time()
         t1 = page.shown_time()
         first = page.screenshot(tmp_path / "live1.png")
         fps, updates = page.rates(3.0)

@@ -10,6 +10,8 @@
   hydro experiment NAME [--out DIR] [--short] [--transport inprocess|dds] [--only GLOB]
                   [--mismatch SET|key=value,…] [--sensors ideal|rig] [--seed N]
                                                    the seeds' experiments (hydro_control, hydro_studies)
+  hydro calibrate ROBOT [--controller C] [--mismatch M] [--sensors S] [--out GAINS.yaml]
+                                                   k1/k2 identified on the machine → a gains file
   hydro view [BAG] [--robot R] [--port P]          a web page of the machine and its signals: a bag
                                                    replayed with a time slider, or live from the topics
 """
@@ -103,6 +105,14 @@ def build_parser():
     p.add_argument("--sensors", default=None,
                    help="the machine's sensor set: ideal (exact, the default) or one of the robot YAML's (rig)")
     p.add_argument("--seed", type=int, default=0, help="the sensors' noise seed")
+    p = sub.add_parser("calibrate", help="identify k1/k2 on the machine (valve sweeps, loaded motions) and "
+                       "write a gains file for the controller node")
+    p.add_argument("robot", help="config/robots name or YAML path (the nominal description)")
+    p.add_argument("--controller", default="computed_force",
+                   help="velocity, computed_force, velocity+mccpm or computed_force+mccpm (whose gains are written)")
+    p.add_argument("--mismatch", default=None, help="the machine: the robot with this mismatch (as hydro experiment)")
+    p.add_argument("--sensors", default=None, help="the machine's sensor set the velocities are measured through")
+    p.add_argument("--out", default=None, help="gains file to write (default results/calibration/<robot>_<controller>.yaml)")
     p = sub.add_parser("view", help="web page of the machine in 3D and its signals (a bag, or live)")
     p.add_argument("bag", nargs="?", help="bag folder to replay (omit: live from the running nodes)")
     p.add_argument("--robot", default="", help="config/robots name (default: found from the joint names)")
@@ -139,6 +149,8 @@ def main(argv=None) -> int:
         return cmd_report(args)
     if args.command == "experiment":
         return cmd_experiment(args)
+    if args.command == "calibrate":
+        return cmd_calibrate(args)
     if args.command == "view":
         from .view import cmd_view
         return cmd_view(args)
@@ -210,6 +222,54 @@ def cmd_experiment(args) -> int:
     series = [p for p in files if p.parent.name == "series"]
     print(f"{len(runs)} runs; wrote {out}/: " + ", ".join(p.name for p in files if p.parent == out)
           + (f"; {len(series)} time series in {out}/series/" if series else ""))
+    return 0
+
+
+def cmd_calibrate(args) -> int:
+    """k1, k2 identified on the machine's benches through its sensors (hydro_control.calibration),
+    merged into the controller's default gains and written as a gains file: what a user does on a
+    real rig before ``controller_node --ros-args -p gains:=FILE`` (the node's own ``calibrate``
+    identifies on its nominal model)."""
+    from pathlib import Path
+
+    import numpy as np
+    import yaml
+
+    from hydro_common.errors import ModelError
+    from hydro_control.base import GainError
+    from hydro_control.calibration import calibrate, comparison_table
+    from hydro_control.registry import CALIBRATED, model_name, read_gains, resolve_gains
+    from hydro_sim.mismatch import describe, machine_description, parse
+    from hydro_sim.plant import load_plant
+    from hydro_sim.sensors import sensor_names
+
+    family = ("velocity", "computed_force", "velocity+mccpm", "computed_force+mccpm")
+    if args.controller not in family:
+        print(f"hydro calibrate: k1/k2 belong to {', '.join(family)}, not {args.controller!r}", file=sys.stderr)
+        return 2
+    try:
+        model = load_plant(args.robot)
+        machine = machine_description(args.robot, args.mismatch)
+        sensors = args.sensors or "ideal"
+        if sensors not in sensor_names(machine[1]):
+            raise ModelError(f"no sensor set {sensors!r} (available: {', '.join(sensor_names(machine[1]))})")
+        result = calibrate(model, machine=machine, sensors=None if sensors == "ideal" else sensors)
+        gains = resolve_gains(read_gains(args.controller, None, model_name(model)), model, result)
+    except (ModelError, GainError, TypeError) as exc:
+        print(f"hydro calibrate: {exc}", file=sys.stderr)
+        return 2
+    name = Path(str(args.robot)).stem
+    out = Path(args.out or f"results/calibration/{name}_{args.controller.replace('+', '_')}.yaml")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    plain = {k: (np.asarray(v).tolist() if np.ndim(v) else float(v)) for k, v in gains.items()}
+    header = (f"# {args.controller} gains for {name}: {', '.join(CALIBRATED)} identified on the machine "
+              f"(mismatch {describe(parse(args.mismatch))}, sensors {sensors}) by hydro calibrate\n")
+    out.write_text(header + yaml.safe_dump({"gains": plain}, sort_keys=False))
+    if hasattr(model, "platform"):
+        print(comparison_table(result))
+    print("k1 (V per m/s or rad/s): " + ", ".join(f"{x:.4g}" for x in result["k1"]))
+    print("k2 (V per N or N·m):     " + ", ".join(f"{x:.4g}" for x in result["k2"]))
+    print(f"wrote {out}: controller_node --ros-args -p controller:={args.controller} -p gains:={out}")
     return 0
 
 
