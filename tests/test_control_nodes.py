@@ -340,3 +340,24 @@ def test_trajectory_node_holds_the_last_reachable_pose_when_its_source_leaves_th
         TrajectoryNode(context=node.context, parameter_overrides=[
             Parameter("robot", value="platform3"), Parameter("trajectory", value="step"),
             Parameter("target", value=[0.95, 0.0, 0.0])])
+
+
+def test_start_time_gain_parameters_apply_and_a_bad_one_stops_the_node_with_its_name(launch, ros):
+    """-p gains.<name>:=… at start is the gain the controller uses (issue 21: it was ignored), checked
+    as a run-time set is; a run-time set of a non-number is refused with the reason (issue 22: it
+    killed the node)."""
+    node, executor = ros
+    ctrl = launch("hydro_control", "controller_node", "-p", "robot:=pbvs_arm5", "-p", "controller:=pid_position",
+                  "-p", "gains.position_kp:=0.7")
+    ctrl.wait_for_output(lambda text: "gains from the parameters" in text and "0.7" in text, 60, "the override")
+    setter = node.create_client(SetParameters, "/controller/set_parameters")
+    assert spin_until(executor, setter.service_is_ready, 60), ctrl.log()
+    for bad in (Parameter("gains.position_kp", Parameter.Type.STRING, "abc"),
+                Parameter("gains.position_kp", Parameter.Type.BOOL, True)):
+        result = call(executor, setter, SetParameters.Request(parameters=[bad.to_parameter_msg()])).results[0]
+        assert not result.successful and "position_kp" in result.reason, result.reason
+    assert ctrl.proc.poll() is None
+    worse = launch("hydro_control", "controller_node", "-p", "robot:=pbvs_arm5", "-p", "controller:=pid_position",
+                   "-p", "gains.position_kp:=-5.0")
+    assert worse.wait_exit(60) == 2, worse.log()
+    assert "gains.position_kp" in worse.log() and "outside" in worse.log() and "Traceback" not in worse.log()

@@ -99,7 +99,13 @@ class Controller:
                 hint = f"did you mean '{close[0]}'?" if close else f"known: {sorted(self.GAINS)}"
                 raise GainError(f"unknown gain '{key}' for {type(self).__name__} ({hint})")
             lo, hi = self.GAINS[key].lower, self.GAINS[key].upper
-            arr = np.asarray(value, dtype=float)
+            items = value if isinstance(value, (list, tuple, np.ndarray)) else [value]
+            if any(isinstance(v, (bool, np.bool_, str, bytes)) or v is None for v in items):
+                raise GainError(f"gain '{key}' = {value!r}: a number or a list of numbers (one per actuator)")
+            try:
+                arr = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                raise GainError(f"gain '{key}' = {value!r}: a number or a list of numbers (one per actuator)") from None
             if arr.ndim > 1 or (arr.ndim == 1 and arr.size not in (1, self.n)):
                 raise GainError(f"gain '{key}': one value or {self.n} (one per actuator), got {arr.size}")
             if not np.all(np.isfinite(arr)) or np.any(arr < lo) or np.any(arr > hi):

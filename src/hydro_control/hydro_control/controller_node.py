@@ -59,10 +59,19 @@ class ControllerNode(Node):
         self.n_act, self.nq = len(self.model.hyd.specs), self.model.n_mech
         self.rows = self.controller.reference_rows
         self.needs_ff = self.controller.needs_feedforward
+        overrides = {}
         for key, value in self.controller.gains.items():   # one value or one per actuator, either way
-            self.declare_parameter(f"gains.{key}", np.atleast_1d(value).astype(float).tolist()
-                                   if np.ndim(value) else float(value),
-                                   ParameterDescriptor(dynamic_typing=True, description=f"gain {key}"))
+            default = np.atleast_1d(value).astype(float).tolist() if np.ndim(value) else float(value)
+            given = self.declare_parameter(f"gains.{key}", default, ParameterDescriptor(
+                dynamic_typing=True, description=f"gain {key}")).value
+            if given != default:                            # -p gains.Kp:=… or a --params-file
+                overrides[key] = given
+        if overrides:                                       # validated as a run-time set is
+            try:
+                self.controller.set_gains(overrides)
+            except GainError as exc:
+                raise ValueError(f"parameter 'gains.{next(iter(overrides))}': {exc}") from None
+            self.get_logger().info(f"gains from the parameters: {overrides}")
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.states, self.joints, self.refs, self.ffs = {}, {}, {}, {}
         self.done = -1
