@@ -66,7 +66,7 @@ def run_closed_loop(plant, controller, reference, steps: int, feedforward=None, 
             ff = feedforward(ref) if feedforward is not None else None
             volts = control(m, ref, ff)
         length_ref, _ = model.actuator_lengths(ref[0], ref[1])
-        true = reading if machine.ideal else plant.outputs()
+        true = machine.truth
         log.t.append(plant.t), log.q.append(m.q), log.qd.append(m.qd), log.q_ref.append(ref[0].copy())
         log.length.append(m.length), log.length_ref.append(np.array(length_ref)), log.volts.append(volts.copy())
         log.p_a.append(m.p_a), log.p_b.append(m.p_b)

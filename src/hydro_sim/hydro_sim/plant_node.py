@@ -243,7 +243,7 @@ class PlantNode(Node):
         self._hs = array_message(HYDRAULICS, rows, stamp=(self.step_index, t), msg=self._hs)
         self.pub_hs.publish(self._hs)
         if self.pub_truth is not None:
-            true = self.plant.outputs()
+            true = self.machine.truth          # of the step just measured
             self._truth_js.header.stamp = self._js.header.stamp
             self._truth_js.position, self._truth_js.velocity = true.q.tolist(), true.qd.tolist()
             self._truth_js.effort = true.effort.tolist()

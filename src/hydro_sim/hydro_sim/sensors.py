@@ -181,6 +181,7 @@ class Machine:
         self.readings = deque(maxlen=d_m + 1)
         self._step = None
         self._reading = None
+        self.truth = None                      # the exact outputs of the step last measured
 
     # -- what the plant node and the runner use ------------------------------------------------------
     @property
@@ -195,11 +196,12 @@ class Machine:
         return int(round(self.plant.t / self.plant.dt))
 
     def measure(self) -> PlantOutputs:
-        """The reading of the current step (the same object when asked again in the same step)."""
+        """The reading of the current step (the same object when asked again in the same step);
+        ``truth`` is then the plant's exact outputs of that step (ground truth, logs only)."""
         k = self.step_index()
         if self._step == k:
             return self._reading
-        o = self.plant.outputs()
+        o = self.truth = self.plant.outputs()
         if not self.ideal:
             reading = self.sensors.read(o, self.rng)
             self.readings.append(reading)
