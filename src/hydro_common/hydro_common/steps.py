@@ -1,0 +1,335 @@
+"""The step host: the lockstep / realtime step protocol of docs/topics.md, written once (no rclpy).
+
+Every node of the control side (controller, feedforward, trajectory, PBVS, camera) is a function of the
+plant's steps: it gets stamped inputs — the plant's state of step k (the *clock*) and other stamped
+streams (references, feedforwards, images) — and answers with an output stamped with a step.
+:class:`StepCore` owns everything about *when* to compute; a node only says *what* (``compute``):
+
+* **inputs are buffered by step** (bounded: ``buffer`` steps ahead of the next step due; older ones
+  are *late* and dropped, a second copy of a step is a *duplicate* and the first is kept);
+* **lockstep**: step j is computed once, in order, when every input it needs is there — the clock
+  (the state of step j) and each :class:`Port` whose ``every`` divides j — in whatever order they
+  arrived. Its output is the output of step j + ``lead``: 0 for a controller (the command of the state
+  it read), 1 for a reference source (the reference of the next step, published ahead). A step whose
+  output the plant no longer needs (j + lead < the newest state: the plant went on, e.g. after its
+  ``lockstep_timeout``) is skipped. A step without the clock but before the newest one (a state this
+  node missed) is computed without it when its output is still needed (a source fills the gap);
+* **a repeated state** (the waiting lockstep plant re-sends state k every 0.5 s) re-sends the outputs
+  already computed for steps k … k + lead, unchanged;
+* **decimation**: ``compute`` runs on steps j % ``decimation`` = 0; in between the last output is
+  **held** (re-sent with the step's stamp, ``hold=True``) or nothing is sent (``hold=False``: the
+  camera renders every N-th step only);
+* **ahead**: a port required only every N steps (a camera frame every N plant steps) lets the steps in
+  between be computed as soon as the previous ones are, up to N − 1 steps past the newest state —
+  PBVS publishes the N references after a frame at once;
+* **timeouts** (lockstep): a port with ``timeout`` (wall s) missing that long after the clock reached
+  its step is given to ``compute`` as None (a camera that died: the frame is lost);
+* **realtime**: each new state k is computed at once (if k is a compute step) with the newest input
+  of each port at or before k; a ``stale`` port whose newest input is missing or older than
+  ``max_age`` (s of simulation time, against the state's time) makes the output ``neutral`` (and
+  calls ``on_stale``) instead; a ``same_step`` port (joint_states beside hydraulics/state) must have
+  the state's own step;
+* every problem is counted by kind (:attr:`StepCore.counts`) and passed to ``report(kind, reason)``
+  (the rclpy binding logs it, throttled, and puts the counts on ``/diagnostics``).
+
+:meth:`StepCore.offer` takes one input and returns the outputs to publish now (:class:`Emit`, in step
+order). The in-process runner (hydro_control.runner) drives the same class, so a run in one process
+and the DDS process graph compute the same steps from the same inputs by construction.
+"""
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Any, Callable, NamedTuple
+
+LOCKSTEP, REALTIME = "lockstep", "realtime"
+PROBLEMS = ("late", "ahead of the buffer", "skipped", "timeout", "stale")
+
+
+class StepError(ValueError):
+    """A bad step host configuration (names the argument) or input (names the port)."""
+
+
+@dataclass(frozen=True)
+class Port:
+    """One stamped input stream. ``every``: needed on steps k % every = 0 only (lockstep); ``stale``:
+    realtime uses its newest input and checks its age (else: the same step as the state is needed if
+    ``same_step``, or the newest one, possibly None); ``timeout``: lockstep wall seconds before a
+    missing input of a step the plant has reached is given up (None: wait for ever)."""
+    name: str
+    every: int = 1
+    stale: bool = False
+    same_step: bool = False
+    timeout: float | None = None
+
+    def __post_init__(self):
+        if not self.name or not isinstance(self.every, int) or self.every < 1:
+            raise StepError(f"port {self.name!r}: every must be an integer ≥ 1, got {self.every!r}")
+        if self.timeout is not None and not self.timeout > 0:
+            raise StepError(f"port {self.name!r}: timeout must be > 0 s, got {self.timeout!r}")
+
+
+class Emit(NamedTuple):
+    """An output to publish: its step, its time (the state's time of that step if known, else step·dt)
+    and the value ``compute`` returned (or the held / neutral one)."""
+    step: int
+    t: float
+    value: Any
+
+
+@dataclass
+class _Slot:
+    t: float
+    value: Any
+
+
+@dataclass
+class StepCore:
+    """The step protocol of one node (module docstring). ``compute(step, t, inputs)`` gets the clock's
+    and the ports' values of ``step`` by name (None where a port is not required at that step, timed
+    out, or — realtime — absent) and returns the output of step + lead (None: nothing to send).
+    ``start(step, t, clock_value)`` runs on the first state and returns the outputs of steps
+    step … step + lead − 1 (a source's first references) as a list."""
+    clock: Port
+    ports: tuple = ()
+    compute: Callable = None
+    start: Callable | None = None
+    mode: str = LOCKSTEP
+    lead: int = 0
+    decimation: int = 1
+    hold: bool = True
+    dt: float = 1e-3
+    max_age: float = math.inf
+    neutral: Any = None
+    on_stale: Callable | None = None
+    report: Callable | None = None
+    buffer: int = 256
+    counts: Counter = field(default_factory=Counter)
+
+    def __post_init__(self):
+        if self.mode not in (LOCKSTEP, REALTIME):
+            raise StepError(f"mode must be {LOCKSTEP!r} or {REALTIME!r}, got {self.mode!r}")
+        for name, value, lo in (("lead", self.lead, 0), ("decimation", self.decimation, 1), ("buffer", self.buffer, 1)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < lo:
+                raise StepError(f"{name} must be an integer ≥ {lo}, got {value!r}")
+        if not callable(self.compute):
+            raise StepError("compute must be callable")
+        self.ports = tuple(self.ports)
+        names = [self.clock.name] + [p.name for p in self.ports]
+        if len(set(names)) != len(names):
+            raise StepError(f"port names must differ: {names}")
+        self._by_name = {p.name: p for p in (self.clock, *self.ports)}
+        self._inputs: dict[str, dict[int, _Slot]] = {name: {} for name in names}
+        # how far past the newest state a step may be computed: a port needed only every N steps
+        # leaves N − 1 steps that need nothing the plant has not sent yet
+        self._ahead = 0 if self.clock.every == 1 else self.clock.every - 1
+        self.next: int | None = None            # the next step to compute (None: not started)
+        self.newest = -1                        # the newest state's step
+        self.done = -1                          # the newest step computed (realtime)
+        self.held = None
+        self._sent: dict[int, Emit] = {}
+        self._since: dict[int, float] = {}      # step → wall time the clock reached it (timeouts)
+
+    # -- inputs ---------------------------------------------------------------------------------------
+    def offer(self, name: str, step: int, t: float, value, now: float = 0.0) -> list[Emit]:
+        """Take the input of port ``name`` for ``step`` (time ``t``); return the outputs due now.
+        ``now``: the wall clock (s, monotonic) for the ports' timeouts."""
+        port = self._by_name.get(name)
+        if port is None:
+            raise StepError(f"no port {name!r} (ports: {', '.join(self._by_name)})")
+        if isinstance(step, bool) or not isinstance(step, int) or step < 0:
+            raise StepError(f"{name}: step must be an integer ≥ 0, got {step!r}")
+        if port is self.clock:
+            return self._on_clock(step, t, value, now)
+        self._store(port, step, t, value)
+        if self.next is None:
+            return []
+        return self._advance(now) if self.mode == LOCKSTEP else self._realtime_same_step(port, step)
+
+    def expire(self, now: float) -> list[Emit]:
+        """Lockstep: give up the inputs whose ``timeout`` has passed (call it from a timer)."""
+        if self.mode != LOCKSTEP or self.next is None:
+            return []
+        return self._advance(now)
+
+    def _problem(self, kind: str, reason: str) -> None:
+        self.counts[kind] += 1
+        if self.report is not None:
+            self.report(kind, reason)
+
+    def _store(self, port: Port, step: int, t: float, value) -> None:
+        slots = self._inputs[port.name]
+        base = self.next if self.mode == LOCKSTEP and self.next is not None else max(self.newest, 0)
+        if self.mode == LOCKSTEP and self.next is not None and step < self.next:
+            self._problem("late", f"{port.name} of step {step} after step {self.next - 1} was computed")
+            return
+        if step > base + self.buffer:
+            self._problem("ahead of the buffer", f"{port.name} of step {step}, {step - base} steps ahead "
+                          f"(buffer {self.buffer})")
+            return
+        if step in slots and self.mode == LOCKSTEP:
+            self.counts["duplicate"] += 1            # a re-sent input: the first one stays
+            return
+        slots[step] = _Slot(t, value)
+        if self.next is None and len(slots) > self.buffer:       # not started: keep the newest
+            del slots[min(slots)]
+
+    # -- the clock ------------------------------------------------------------------------------------
+    def _on_clock(self, step: int, t: float, value, now: float) -> list[Emit]:
+        out: list[Emit] = []
+        if self.next is not None and step <= self.newest:
+            self.counts["repeated state"] += 1
+            if self.mode == REALTIME:
+                return out
+            self._inputs[self.clock.name].setdefault(step, _Slot(t, value))
+            out = [self._sent[j] for j in range(step, step + self.lead + 1) if j in self._sent]
+            return out + self._advance(now)
+        self.newest = step
+        self._inputs[self.clock.name][step] = _Slot(t, value)
+        if self.next is None:
+            out += self._begin(step, t, value)
+        if self.mode == REALTIME:
+            return out + self._realtime(step)
+        self._since.setdefault(step, now)
+        return out + self._advance(now)
+
+    def _begin(self, step: int, t: float, value) -> list[Emit]:
+        """The first state: drop inputs of earlier steps, and send the source's first outputs."""
+        self.next = step
+        for slots in self._inputs.values() if self.mode == LOCKSTEP else ():     # realtime: the newest stays
+            for k in [k for k in slots if k < step]:
+                del slots[k]
+        firsts = list(self.start(step, t, value)) if self.start is not None else []
+        if self.start is not None and len(firsts) != self.lead:
+            raise StepError(f"start must return {self.lead} outputs (steps {step} … {step + self.lead - 1}), "
+                            f"got {len(firsts)}")
+        return [self._keep(Emit(step + i, self._time(step + i), v)) for i, v in enumerate(firsts) if v is not None]
+
+    # -- lockstep -------------------------------------------------------------------------------------
+    def _advance(self, now: float) -> list[Emit]:
+        out: list[Emit] = []
+        while self.next <= self.newest + self._ahead:
+            j = self.next
+            emit = self._lockstep_step(j, now)
+            if emit is False:                       # still waiting for an input of step j
+                break
+            self.next = j + 1
+            self._since.pop(j, None)
+            if emit is not None:
+                out.append(self._keep(emit))
+        self._prune()
+        return out
+
+    def _lockstep_step(self, j: int, now: float):
+        """The output of step j (an Emit or None), or False while an input of step j is awaited."""
+        clock = self._inputs[self.clock.name].get(j)
+        passed = j < self.newest                        # the plant is past step j
+        if j + self.lead < self.newest:                 # its output comes too late to be used
+            self._problem("skipped", f"step {j}: the plant went on to step {self.newest} without it")
+            return None
+        if j % self.decimation:                         # between compute steps: hold or nothing
+            if clock is None and not passed:
+                return False
+            return self._held(j)
+        inputs, missing = {}, []
+        if j % self.clock.every == 0:
+            if clock is None and not passed:
+                return False
+        # the clock's value only where it is required: what compute sees never depends on timing
+        inputs[self.clock.name] = clock.value if clock is not None and j % self.clock.every == 0 else None
+        for port in self.ports:
+            slot = self._inputs[port.name].get(j) if j % port.every == 0 else None
+            if slot is None and j % port.every == 0:
+                missing.append(port)
+            inputs[port.name] = slot.value if slot is not None else None
+        if missing:
+            since = self._since.get(j)
+            if any(p.timeout is None for p in missing) or since is None:
+                return False
+            if now - since < max(p.timeout for p in missing):
+                return False
+            self._problem("timeout", f"step {j}: no {', '.join(p.name for p in missing)} within "
+                          f"{max(p.timeout for p in missing):g} s")
+        t = clock.t if clock is not None else j * self.dt
+        value = self.compute(j, t, inputs)
+        self.held = value
+        return None if value is None else Emit(j + self.lead, self._time(j + self.lead), value)
+
+    def _held(self, j: int):
+        value = self.held if self.held is not None else self.neutral
+        if not self.hold or value is None:
+            return None
+        return Emit(j + self.lead, self._time(j + self.lead), value)
+
+    def _time(self, step: int) -> float:
+        slot = self._inputs[self.clock.name].get(step)
+        return slot.t if slot is not None else step * self.dt
+
+    def _keep(self, emit: Emit) -> Emit:
+        self._sent[emit.step] = emit
+        return emit
+
+    def _prune(self) -> None:
+        keep = self.newest - 2 * (self.lead + self.decimation + self._ahead) - 2
+        for j in [j for j in self._sent if j < keep]:
+            del self._sent[j]
+        floor = (self.next if self.mode == LOCKSTEP else self.newest - self.buffer)
+        for name, slots in self._inputs.items():
+            if self.mode == REALTIME and name != self.clock.name and not self._by_name[name].same_step:
+                older = [k for k in slots if k <= self.newest]     # keep the newest at or before the state
+                if len(older) > 1:
+                    keep_step = max(older)
+                    for k in older:
+                        if k != keep_step:
+                            del slots[k]
+                continue
+            limit = floor if name != self.clock.name else min(floor, self.newest - self.lead - 1)
+            for k in [k for k in slots if k < limit]:
+                del slots[k]
+
+    # -- realtime -------------------------------------------------------------------------------------
+    def _realtime(self, k: int) -> list[Emit]:
+        if k % self.decimation:
+            emit = self._held(k)
+            self.done = k
+            self._prune()
+            return [self._keep(emit)] if emit is not None else []
+        return self._realtime_compute(k)
+
+    def _realtime_same_step(self, port: Port, step: int) -> list[Emit]:
+        if port.same_step and step == self.newest and self.done < step and step % self.decimation == 0:
+            return self._realtime_compute(step)
+        return []
+
+    def _realtime_compute(self, k: int) -> list[Emit]:
+        clock = self._inputs[self.clock.name][k]
+        inputs = {self.clock.name: clock.value}
+        for port in self.ports:
+            slots = self._inputs[port.name]
+            if port.same_step:
+                if k not in slots:
+                    return []                           # computed when it arrives
+                inputs[port.name] = slots[k].value
+                continue
+            older = [s for s in slots if s <= k]
+            slot = slots[max(older)] if older else None
+            if port.stale and (slot is None or clock.t - slot.t > self.max_age):
+                age = "none yet" if slot is None else f"{clock.t - slot.t:.3g} s old"
+                self._problem("stale", f"step {k}: {port.name} {age} (max_input_age {self.max_age:g} s): "
+                              "valves to neutral")
+                self.done = k
+                self.held = None
+                if self.on_stale is not None:
+                    self.on_stale()
+                self._prune()
+                neutral = Emit(k + self.lead, self._time(k + self.lead), self.neutral)
+                return [self._keep(neutral)] if self.neutral is not None else []
+            inputs[port.name] = slot.value if slot is not None else None
+        self.done = k
+        value = self.compute(k, clock.t, inputs)
+        self.held = value
+        self._prune()
+        if value is None:
+            return []
+        return [self._keep(Emit(k + self.lead, self._time(k + self.lead), value))]

@@ -1,0 +1,248 @@
+"""The step protocol of docs/topics.md, tested once, on hydro_common.steps.StepCore (no DDS): every
+ordering of inputs, loss, duplicates, late and repeated messages, decimation, a source's lead, a
+camera's frames, timeouts and the realtime staleness rule. The reference is the protocol itself: the
+command of step k is f(k, inputs of step k), whatever the order the inputs came in."""
+import math
+import random
+
+import pytest
+
+from hydro_common.steps import REALTIME, Emit, Port, StepCore, StepError
+
+
+def f(step, inputs):
+    """A stand-in controller: its output names exactly what it was computed from."""
+    return (step, tuple(sorted(inputs.items())))
+
+
+def controller(**kw):
+    calls = []
+
+    def compute(step, t, inputs):
+        calls.append(step)
+        return f(step, inputs)
+    core = StepCore(Port("state"), (Port("reference"), Port("feedforward")), compute=compute, **kw)
+    return core, calls
+
+
+class Plant:
+    """A lockstep plant: publishes state k, steps when the command of k is out (or, ``timeout``, without it)."""
+
+    def __init__(self, core, steps):
+        self.core, self.steps, self.k, self.commands = core, steps, 0, {}
+
+    def deliver(self, emits):
+        for e in emits:
+            self.commands.setdefault(e.step, e.value)        # the first valid command of a step counts
+
+
+@pytest.mark.parametrize("seed", range(200))
+def test_every_ordering_of_the_inputs_gives_each_step_once_from_its_own_inputs(seed):
+    rng = random.Random(seed)
+    core, calls = controller()
+    steps = 12
+    plant = Plant(core, steps)
+    # references and feedforwards are published ahead: any of them may arrive at any time before
+    # their step's state, or after it; each also arrives twice sometimes (re-sent)
+    pending = [("reference", k) for k in range(steps)] + [("feedforward", k) for k in range(steps)]
+    pending += [x for x in pending if rng.random() < 0.2]
+    rng.shuffle(pending)
+    state_sent, late = -1, 0
+    while plant.k < steps:
+        if state_sent < plant.k and (not pending or rng.random() < 0.3):
+            plant.deliver(core.offer("state", plant.k, plant.k * 1e-3, f"s{plant.k}"))
+            state_sent = plant.k
+        elif pending:
+            name, k = pending.pop()
+            late += k in plant.commands                     # a re-sent copy after its step was computed
+            plant.deliver(core.offer(name, k, k * 1e-3, f"{name[0]}{k}"))
+        elif rng.random() < 0.5:                            # the waiting plant re-sends its state
+            plant.deliver(core.offer("state", plant.k, plant.k * 1e-3, f"s{plant.k}"))
+        if plant.k in plant.commands:
+            plant.k += 1
+    assert calls == list(range(steps))                     # each step once, in order
+    for k in range(steps):
+        assert plant.commands[k] == f(k, {"state": f"s{k}", "reference": f"r{k}", "feedforward": f"f{k}"})
+    assert core.counts["late"] == late and core.counts["skipped"] == 0
+
+
+def test_a_repeated_state_re_sends_the_same_command_without_computing_again():
+    core, calls = controller()
+    core.offer("reference", 0, 0.0, "r0")
+    core.offer("feedforward", 0, 0.0, "f0")
+    first = core.offer("state", 0, 0.0, "s0")
+    again = core.offer("state", 0, 0.0, "s0")
+    assert first == again == [Emit(0, 0.0, f(0, {"state": "s0", "reference": "r0", "feedforward": "f0"}))]
+    assert calls == [0] and core.counts["repeated state"] == 1
+
+
+def test_duplicates_keep_the_first_and_late_inputs_are_dropped_and_counted():
+    problems = []
+    core, calls = controller(report=lambda kind, reason: problems.append(kind))
+    core.offer("reference", 0, 0.0, "r0")
+    core.offer("reference", 0, 0.0, "r0-again")
+    core.offer("feedforward", 0, 0.0, "f0")
+    [emit] = core.offer("state", 0, 0.0, "s0")
+    assert emit.value == f(0, {"state": "s0", "reference": "r0", "feedforward": "f0"})
+    assert core.offer("reference", 0, 0.0, "r0-late") == []
+    assert core.counts["duplicate"] == 1 and core.counts["late"] == 1 and problems == ["late"]
+
+
+def test_a_lost_input_skips_its_step_once_the_plant_has_gone_on():
+    """The reference of step 1 never comes: the plant waits out its lockstep_timeout, steps with
+    neutral valves and sends state 2 — the controller skips 1 (counted) and answers 2."""
+    core, calls = controller()
+    for k in (0, 2):
+        core.offer("reference", k, k * 1e-3, f"r{k}")
+    for k in (0, 1, 2):
+        core.offer("feedforward", k, k * 1e-3, f"f{k}")
+    assert [e.step for e in core.offer("state", 0, 0.0, "s0")] == [0]
+    assert core.offer("state", 1, 1e-3, "s1") == []
+    assert [e.step for e in core.offer("state", 2, 2e-3, "s2")] == [2]
+    assert calls == [0, 2] and core.counts["skipped"] == 1
+
+
+def test_inputs_far_ahead_are_refused_and_the_buffers_stay_bounded():
+    core, _ = controller(buffer=10)
+    core.offer("state", 0, 0.0, "s0")
+    core.offer("reference", 11, 0.0, "r")
+    assert core.counts["ahead of the buffer"] == 1
+    for k in range(1, 11):
+        core.offer("reference", k, 0.0, "r")
+    assert len(core._inputs["reference"]) == 10
+
+
+def test_decimation_computes_every_nth_step_and_holds_the_command_between():
+    core, calls = controller(decimation=3)
+    out = []
+    for k in range(9):
+        if k % 3 == 0:
+            core.offer("reference", k, k * 1e-3, f"r{k}")
+            core.offer("feedforward", k, k * 1e-3, f"f{k}")
+        out += core.offer("state", k, k * 1e-3 + 1e-12, f"s{k}")       # the plant's own clock
+    assert calls == [0, 3, 6]
+    assert [e.step for e in out] == list(range(9))
+    for e in out:
+        base = e.step - e.step % 3
+        assert e.value == f(base, {"state": f"s{base}", "reference": f"r{base}", "feedforward": f"f{base}"})
+        assert e.t == e.step * 1e-3 + 1e-12                              # stamped with the state's time
+
+
+def source(lead=1, **kw):
+    calls = []
+
+    def compute(step, t, inputs):
+        calls.append(step)
+        return f"ref{step + lead}"
+    core = StepCore(Port("state"), compute=compute, start=lambda s, t, v: [f"ref{s}"], lead=lead, **kw)
+    return core, calls
+
+
+def test_a_source_answers_state_k_with_the_reference_of_k_plus_1_fills_gaps_and_re_sends():
+    core, calls = source()
+    assert core.offer("state", 0, 0.0, None) == [Emit(0, 0.0, "ref0"), Emit(1, 1e-3, "ref1")]
+    assert core.offer("state", 1, 1e-3, None) == [Emit(2, 2e-3, "ref2")]
+    # the state of step 2 is missed: state 3 still gets the reference of step 3 before 4's
+    assert [e.value for e in core.offer("state", 3, 3e-3, None)] == ["ref3", "ref4"]
+    assert [e.value for e in core.offer("state", 3, 3e-3, None)] == ["ref3", "ref4"]     # repeated
+    assert calls == [0, 1, 2, 3]
+
+
+def pbvs(every=5, timeout=None):
+    seen = []
+
+    def compute(step, t, inputs):
+        seen.append((step, inputs["frame"], inputs["joints"]))
+        return f"ref{step + 1}"
+    core = StepCore(Port("joints", every=every), (Port("frame", every=every, timeout=timeout),), compute=compute,
+                    start=lambda s, t, q: [f"ref{s}"], lead=1)
+    return core, seen
+
+
+def test_a_frame_every_n_steps_gives_the_n_references_after_it_at_once():
+    core, seen = pbvs()
+    assert [e.step for e in core.offer("joints", 0, 0.0, "q0")] == [0]          # the start pose
+    assert [e.step for e in core.offer("frame", 0, 0.0, "img0")] == [1, 2, 3, 4, 5]
+    for k in range(1, 5):
+        assert core.offer("joints", k, k * 1e-3, f"q{k}") == []
+    assert core.offer("frame", 5, 5e-3, "img5") == []                           # before its state
+    assert [e.step for e in core.offer("joints", 5, 5e-3, "q5")] == [6, 7, 8, 9, 10]
+    assert [s for s in seen if s[1] is not None] == [(0, "img0", "q0"), (5, "img5", "q5")]
+    assert all(q is None for s, img, q in seen if s % 5)                        # no timing-dependent input
+
+
+def test_a_frame_that_never_comes_is_given_up_after_its_timeout():
+    core, seen = pbvs(timeout=2.0)
+    core.offer("joints", 0, 0.0, "q0", now=10.0)
+    core.offer("frame", 0, 0.0, "img0", now=10.0)
+    core.offer("joints", 5, 5e-3, "q5", now=20.0)
+    assert core.expire(21.0) == []
+    assert [e.step for e in core.expire(22.5)] == [6, 7, 8, 9, 10]
+    assert (5, None, "q5") in seen and core.counts["timeout"] == 1
+
+
+def test_a_camera_renders_every_nth_state_only_and_answers_a_repeat_with_the_same_frame():
+    renders = []
+
+    def compute(step, t, inputs):
+        renders.append(step)
+        return f"frame{step // 5}"
+    core = StepCore(Port("joints"), compute=compute, decimation=5, hold=False)
+    out = [e for k in range(11) for e in core.offer("joints", k, k * 1e-3, f"q{k}")]
+    assert [(e.step, e.value) for e in out] == [(0, "frame0"), (5, "frame1"), (10, "frame2")]
+    assert core.offer("joints", 10, 1e-2, "q10") == [Emit(10, 1e-2, "frame2")] and renders == [0, 5, 10]
+
+
+def realtime(**kw):
+    stale = []
+    core = StepCore(Port("state"), (Port("joints", same_step=True), Port("reference", stale=True)),
+                    compute=lambda step, t, inputs: f(step, inputs), mode=REALTIME, max_age=0.05,
+                    neutral="neutral", on_stale=lambda: stale.append(True), **kw)
+    return core, stale
+
+
+def test_realtime_uses_the_newest_input_and_goes_neutral_when_it_is_too_old():
+    core, stale = realtime()
+    core.offer("reference", 0, 0.0, "r0")
+    core.offer("reference", 3, 0.003, "r3")
+    assert core.offer("state", 5, 0.005, "s5") == []                          # waits for joints of 5
+    [e] = core.offer("joints", 5, 0.005, "q5")
+    assert e == Emit(5, 0.005, f(5, {"state": "s5", "joints": "q5", "reference": "r3"}))
+    core.offer("joints", 100, 0.1, "q100")
+    [e] = core.offer("state", 100, 0.1, "s100")                               # r3 is 97 ms old
+    assert e.value == "neutral" and stale == [True] and core.counts["stale"] == 1
+    assert core.offer("state", 99, 0.099, "s99") == []                        # an older state: ignored
+
+
+def test_realtime_decimation_holds_and_a_stale_step_holds_neutral():
+    core, stale = realtime(decimation=2)
+    core.offer("reference", 0, 0.0, "r0")
+    outs = []
+    for k in range(4):
+        core.offer("joints", k, k * 1e-3, f"q{k}")
+        outs += core.offer("state", k, k * 1e-3, f"s{k}")
+    assert [e.step for e in outs] == [0, 1, 2, 3] and outs[1].value == outs[0].value
+    assert outs[3].value == outs[2].value and outs[2].value != "neutral"
+    core.offer("joints", 200, 0.2, "q")
+    core.offer("joints", 201, 0.201, "q")
+    assert [e.value for e in core.offer("state", 200, 0.2, "s")] == ["neutral"]
+    assert [e.value for e in core.offer("state", 201, 0.201, "s")] == ["neutral"]
+
+
+@pytest.mark.parametrize("kw, what", [({"mode": "fast"}, "mode"), ({"decimation": 0}, "decimation"),
+                                      ({"lead": -1}, "lead"), ({"compute": None}, "compute")])
+def test_a_bad_configuration_names_the_argument(kw, what):
+    args = {"compute": lambda *a: 0, **kw}
+    with pytest.raises(StepError, match=what):
+        StepCore(Port("state"), **args)
+
+
+def test_bad_inputs_name_the_port():
+    core, _ = controller()
+    with pytest.raises(StepError, match="no port 'velocity'"):
+        core.offer("velocity", 0, 0.0, 1)
+    with pytest.raises(StepError, match="reference: step"):
+        core.offer("reference", -1, 0.0, 1)
+    with pytest.raises(StepError, match="every"):
+        Port("frame", every=0)
+    assert math.isinf(StepCore(Port("s"), compute=lambda *a: 0).max_age)
