@@ -110,6 +110,7 @@ from hydro_sim.actuator import (MOTOR, actuator_force, bulk_modulus, chamber_vol
 from hydro_sim.plant import transmission
 
 from .base import Controller, Gain, GainError, Measurement
+from .registry import read_gains_file
 
 __all__ = ["BacksteppingController", "load_gains", "thrust_model", "flow_to_opening"]
 
@@ -168,7 +169,6 @@ def flow_to_opening(P, fluid, q, p_a, p_b, p_s, w_a, w_b, u, achieved, saturated
 def load_gains(robot: str, path=None) -> dict:
     """The gains for ``robot`` from config/controllers/backstepping.yaml (``gains`` overlaid by the
     robot's section under ``robots``; hydro_control.registry.read_gains_file)."""
-    from .registry import read_gains_file
     return read_gains_file(path or "backstepping", robot, "backstepping")
 
 

@@ -37,15 +37,22 @@ orifice law): the least-squares value is an average over the calibration grid.
 from __future__ import annotations
 
 import copy
+import json
 
 import numpy as np
+
+from hydro_sim.actuator import hydraulic_stiffness
+from hydro_sim.plant import ActuatorBench, load_plant
+from hydro_sim.sensors import Machine
 
 VOLTS = (2.0, 4.0, 6.0, 8.0, 10.0)
 LOADS = (100.0, 200.0, 300.0)
 KGF = 9.80665                            # N per kilogram-force (the thesis' k2 unit, docs/EQUATIONS.md)
 SETTLE, WINDOW = 0.08, 0.12              # s: transient skipped, then the averaging window
 BENCH_FREQUENCY = 50.0                   # Hz, a serial arm's bench: hydraulic natural frequency (4 periods settle)
-
+# thesis ch. 4 (measured on the rig), for comparison only (comparison_table): k1 in V/(mm/s), k2 as printed "V/N"
+THESIS_K1 = (0.0206, 0.0191, 0.0202)
+THESIS_K2 = (0.0470, 0.0314, 0.0314)
 
 
 def _description(model) -> dict:
@@ -58,7 +65,6 @@ def bench_mass(model, i: int, frequency: float = BENCH_FREQUENCY) -> float:
     """A bench mass (cylinder, kg) or inertia (motor, kg·m²) for actuator i of a serial arm: the one
     whose hydraulic natural frequency √(K_h/m) at mid-stroke is ``frequency`` Hz, so each run settles
     in a few cycles (a steady velocity does not depend on the mass, thesis Fig. 4.3)."""
-    from hydro_sim.actuator import hydraulic_stiffness
     a = model.hyd.params[i]
     x = 0.5 * float(a.stroke) if a.kind == 0 else 0.0
     k_h = hydraulic_stiffness(a, x, float(model.hyd.fluid.bulk_modulus))
@@ -71,8 +77,6 @@ def actuator_bench(model, i: int, load: float = 0.0, mass: float | None = None, 
     sets of ``machine`` (a description; default the model's own), a moving mass (platform: the
     piston plus a third of the model's platform and payload; serial arm: :func:`bench_mass`) and a
     constant load force or torque opposing extension."""
-    from hydro_sim.plant import ActuatorBench
-
     desc = _description(model) if machine is None else machine
     hyd = desc["hydraulics"]
     name = model.hyd.names[i]
@@ -105,8 +109,6 @@ def steady_velocity(bench, volts: float, x0: float, settle: float = SETTLE, wind
     """Mean piston velocity over ``window`` after ``settle`` s at constant valve volts from rest at
     x0: the measured travel over the window / its duration, read through the bench's sensor set
     ``sensors`` (hydro_sim.sensors.Machine; None: exact positions)."""
-    from hydro_sim.sensors import Machine
-
     bench.reset(x0, 0.0)
     rig = Machine(bench, sensors)
     n_settle = int(round(settle / bench.dt))
@@ -172,8 +174,6 @@ def calibrate(model, volts=None, loads=None, cache: bool = True, machine=None, s
     per-actuator details under 'legs'. ``machine``: the description (or (path, description)) of the
     machine the benches are built from (default the model's); ``sensors``: its sensor set the
     velocities are measured through. Results are cached per model object, machine and sensors."""
-    import json
-
     if isinstance(machine, tuple):
         machine = machine[1]
     if not hasattr(model, "platform") and not hasattr(model, "robot"):
@@ -194,8 +194,6 @@ def calibrate(model, volts=None, loads=None, cache: bool = True, machine=None, s
 
 def comparison_table(result) -> str:
     """Markdown: calibrated k1, k2 beside the thesis' measured values (thesis units)."""
-    from .computed_force import THESIS_K1, THESIS_K2
-
     rows = ["| cylinder | k1 ours V/(mm/s) | k1 extend / retract | k1 thesis | k2 ours V/N | k2 thesis as printed \"V/N\" "
             "| k2 thesis read as V/kgf, in V/N |",
             "|---|---|---|---|---|---|---|"]
@@ -210,6 +208,4 @@ def comparison_table(result) -> str:
 
 
 if __name__ == "__main__":       # python -m hydro_control.calibration
-    from hydro_sim.plant import load_plant
-
     print(comparison_table(calibrate(load_plant("platform3"))))

@@ -32,11 +32,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Controller, Gain, Measurement
+from hydro_dynamics.feedforward import PlatformFeedforward as SharedFeedforward
 
-# thesis ch. 4 (measured on the rig), for comparison only: k1 in V/(mm/s), k2 in V/N
-THESIS_K1 = (0.0206, 0.0191, 0.0202)
-THESIS_K2 = (0.0470, 0.0314, 0.0314)
+from .base import Controller, Gain, Measurement
+from .registry import read_gains_file as _read_gains_file, resolve_gains
 
 
 class VelocityControl(Controller):
@@ -109,8 +108,7 @@ class PlatformFeedforward:
     τ_ff = J⁻ᵀ·F_ff. Call it with the reference rows: → (2, 3)."""
 
     def __init__(self, model):
-        from hydro_dynamics.feedforward import PlatformFeedforward as Shared
-        self._shared = Shared(model.platform, model.payload, compiled=getattr(model, "fast", True))
+        self._shared = SharedFeedforward(model.platform, model.payload, compiled=getattr(model, "fast", True))
 
     def __call__(self, reference) -> np.ndarray:
         return self._shared.compute(reference)
@@ -119,12 +117,10 @@ class PlatformFeedforward:
 # -- gains files ------------------------------------------------------------------------------------
 def read_gains_file(name_or_path) -> dict:
     """The ``gains`` mapping of a gains YAML (hydro_control.registry.read_gains_file)."""
-    from .registry import read_gains_file as read
-    return read(name_or_path)
+    return _read_gains_file(name_or_path)
 
 
 def load_gains(name_or_path, model, calibration=None) -> dict:
     """Gains of a file with every ``calibrate`` value (k1, k2) replaced by the result of
     :func:`hydro_control.calibration.calibrate` on ``model`` (or the ``calibration`` given)."""
-    from .registry import read_gains_file as read, resolve_gains
-    return resolve_gains(read(name_or_path), model, calibration)
+    return resolve_gains(_read_gains_file(name_or_path), model, calibration)

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from .base import Gain, Measurement
-from .computed_force import ComputedForceControl, VelocityControl
+from .computed_force import ComputedForceControl, VelocityControl, load_gains
 
 MCCPM_GAINS = {
     "Kv": Gain(10.0, 0.0, 1e3, "1/s", "gain on the contour error E_r (adds to Kp across the path)"),
@@ -105,8 +105,6 @@ GAIN_FILES = {
 def make_controller(name: str, model, gains: dict | None = None, dt: float = 1e-3, calibration=None):
     """A controller of this family by name, with the gains of its files (k1/k2 'calibrate' resolved
     on ``model``, or from ``calibration``) overridden by ``gains``."""
-    from .computed_force import load_gains
-
     if name not in CONTROLLERS:
         raise KeyError(f"unknown controller {name!r} (known: {sorted(CONTROLLERS)})")
     cls = CONTROLLERS[name]

@@ -60,6 +60,7 @@ from numba import njit
 from hydro_sim.actuator import MOTOR, actuator_force
 
 from .base import Controller, Gain, Measurement
+from .registry import read_gains_file
 
 MODES = ("position", "force")
 # error scaling of the gain units: m → mm (rad → mrad) in position mode, N in force mode
@@ -258,5 +259,4 @@ class PIDForce(PIDController):
 def load_gains(name) -> dict:
     """The ``gains`` mapping of a gains YAML (a name under config/controllers or a path; the
     registry's reader, which validates it against the PID gains)."""
-    from .registry import read_gains_file
     return read_gains_file(name, controller="pid")

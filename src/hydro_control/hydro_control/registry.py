@@ -24,6 +24,7 @@ from hydro_common.paths import config_directory
 from hydro_common.schema import Schema, field, validate
 
 from .base import Gain, GainError
+from .calibration import calibrate
 
 #: name → (module, class, default gains file(s) in config/controllers; later files override earlier)
 CONTROLLERS = {
@@ -179,7 +180,6 @@ def resolve_gains(gains: dict, model, calibration=None) -> dict:
             raise GainError(f"gain '{key}' = {gains[key]!r}: a number, a list, or 'calibrate'")
     if wants:
         if calibration is None:
-            from .calibration import calibrate
             calibration = calibrate(model)
         result = calibration
         for key in wants:
