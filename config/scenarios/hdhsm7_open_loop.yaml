@@ -1,5 +1,5 @@
-# hdhsm7 plant in lockstep at 1 kHz driven by open-loop valve sines (no controller yet): the most
-# complete process graph available until the controller and PBVS issues land.
+# hdhsm7 plant in lockstep at 1 kHz driven by open-loop valve sines, one per actuator (no
+# controller: the plant alone; the closed loops are platform3_closed_loop and pbvs_arm5_closed_loop).
 name: hdhsm7_open_loop
 description: "hdhsm7 hydraulic plant (seed 000 arm, 250 bar power unit) with 0.5 Hz valve sines"
 duration: 5.0

@@ -2,7 +2,8 @@
 # "Camera and PBVS"): the pbvs_arm5 plant, the eye-in-hand RGB-D camera (20 Hz, a frame every 50
 # steps from that step's state), the PBVS node (ArUco → velocity-limited interpolation →
 # well-constrained IK → B-spline) and the backstepping controller. The target (an ArUco marker,
-# config/vision/pbvs_arm5.yaml) runs working condition I's circle for 10 s, then rests; the arm
+# config/vision/pbvs_arm5.yaml) runs working condition I's circle for 10 s, then rests (motion
+# wc1_continuous: eq. 49 with sine and cosine exchanged, so no jump at 10 s); the arm
 # starts 0.2 m from its goal 0.5 m above the target. The camera images are not recorded
 # (≈ 40 MB/s); everything else is.
 name: pbvs_arm5_closed_loop

@@ -1,5 +1,6 @@
-# The thesis' platform (seed 001) under computed-force control (eq. 2.60–2.63, k1/k2 calibrated on
-# the plant at start) on trajectory T2, lockstep at 1 kHz: plant, trajectory, inverse-dynamics
+# The thesis' platform (seed 001) under computed-force control (eq. 2.60–2.63, k1/k2 calibrated at
+# start on the controller node's nominal model: `calibrate` in config/controllers/computed_force.yaml;
+# the plant here has no mismatch, so model and machine agree) on trajectory T2, lockstep at 1 kHz: plant, trajectory, inverse-dynamics
 # feedforward and controller as four processes (docs/topics.md: stamped reference and feedforward).
 name: platform3_closed_loop
 description: "platform3 (thesis rig, 38.5 kg load) under computed-force control on T2"
