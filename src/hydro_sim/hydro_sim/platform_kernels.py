@@ -1,14 +1,12 @@
 """The parallel platform plant's right-hand side as one compiled (numba) call (no rclpy).
 
-One RK4 stage of :class:`hydro_sim.plant.PlatformPlant`: leg kinematics → actuator positions
+One RK4 stage of :class:`hydro_sim.platform_plant.PlatformPlant`: leg kinematics → actuator positions
 x_i = l_i − retracted length and velocities ẋ_i = l̇_i (thesis eq. 2.9–2.15), the actuator bank
-(:func:`hydro_sim.kernels.actuator_bank`), the power unit (:func:`hydro_sim.plant.supply_rhs`) and
+(:func:`hydro_sim.kernels.actuator_bank`), the power unit (:func:`hydro_sim.plant_kernels.supply_rhs`) and
 the platform's forward dynamics q̈ = M⁻¹(F − F') (eq. 2.47–2.52, the kernels of
 :mod:`hydro_dynamics.parallel_kernels`, the compiled twin of ``Platform3``) — the same operations as
 the numpy path of PlatformPlant, in the same order, so the two agree to round-off
 (tests/test_platform_fast.py).
-
-Imported lazily by PlatformPlant (this module imports hydro_sim.plant for supply_rhs).
 """
 from __future__ import annotations
 
@@ -18,7 +16,7 @@ from hydro_dynamics import parallel_kernels as PK
 
 from . import kernels as K
 from .actuator import chamber_pressure
-from .plant import rk4_finish, rk4_stage, stops_touched, supply_rhs
+from .plant_kernels import rk4_finish, rk4_stage, stops_touched, supply_rhs
 
 
 @njit(cache=True)
@@ -57,7 +55,7 @@ def platform_rhs(y, dy, p_a, b, geo, bodies, retracted, cmd, fluid, P, pump, sp,
 def platform_substeps(y, count, h, k1, k2, k3, k4, tmp, p_a, b, geo, bodies, retracted, cmd, fluid, P,
                       pump, sp, p_const, x, xd, force, hyd_force, W, stops, stroke, ext, total):
     """Up to ``count`` classical RK4 sub-steps of h on y (the stages and updates of
-    _HydraulicPlant.step), stopping early after a sub-step that leaves an end stop touched (so the
+    HydraulicPlant.step), stopping early after a sub-step that leaves an end stop touched (so the
     plant can enforce it). Returns (sub-steps done, stop touched, forward-dynamics status)."""
     for k in range(count):
         s = platform_rhs(y, k1, p_a, b, geo, bodies, retracted, cmd, fluid, P, pump, sp, p_const,

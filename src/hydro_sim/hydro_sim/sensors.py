@@ -37,7 +37,7 @@ from hydro_common.errors import ModelError
 from hydro_common.schema import validate
 
 from .actuator import MOTOR
-from .plant import PlantOutputs
+from .integrator import PlantOutputs
 
 IDEAL = "ideal"
 
