@@ -18,7 +18,17 @@
 from __future__ import annotations
 
 import argparse
+import inspect
 import sys
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from hydro_common.errors import ModelError
+
+# Each command imports its own modules when it runs (``# deferred``), so that ``hydro topic list``
+# does not load pinocchio, the plants and viser, nor ``hydro view BAG`` rclpy.
 
 
 def build_parser():
@@ -128,10 +138,10 @@ def build_parser():
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     if args.command == "run":
-        from .run import cmd_run
+        from .run import cmd_run  # deferred: per command
         return cmd_run(args)
     if args.command == "launch":
-        from .launcher import ScenarioError, launch, load_scenario
+        from .launcher import ScenarioError, launch, load_scenario  # deferred: per command
         try:
             scenario = load_scenario(args.scenario)
             return launch(scenario, args.duration, args.record, args.domain_id, args.log_dir, echo=not args.quiet)
@@ -139,32 +149,29 @@ def main(argv=None) -> int:
             print(f"hydro launch: error: {exc}", file=sys.stderr)
             return 2
     if args.command == "topic":
-        from . import topic
+        from . import topic  # deferred: per command
         return {"list": topic.cmd_list, "echo": topic.cmd_echo, "hz": topic.cmd_hz, "pub": topic.cmd_pub}[args.verb](args)
     if args.command == "bag":
-        from . import bag
+        from . import bag  # deferred: per command
         return {"record": bag.cmd_record, "info": bag.cmd_info, "play": bag.cmd_play}[args.verb](args)
     if args.command == "report":
-        from .report import cmd_report
+        from .report import cmd_report  # deferred: per command
         return cmd_report(args)
     if args.command == "experiment":
         return cmd_experiment(args)
     if args.command == "calibrate":
         return cmd_calibrate(args)
     if args.command == "view":
-        from .view import cmd_view
         return cmd_view(args)
     if args.command == "param":
-        from .param import cmd_param
+        from .param import cmd_param  # deferred: per command
         return cmd_param(args)
     return 2
 
 
 def cmd_experiment(args) -> int:
-    from pathlib import Path
-
-    from hydro_control.experiments import available as control_experiments
-    from hydro_studies.experiments import available as vision_experiments
+    from hydro_control.experiments import available as control_experiments   # deferred: every experiment module
+    from hydro_studies.experiments import available as vision_experiments    # deferred: every experiment module
     found = {**control_experiments(), **vision_experiments()}
     if not args.name:
         for name, module in sorted(found.items()):
@@ -174,7 +181,6 @@ def cmd_experiment(args) -> int:
         print(f"hydro experiment: unknown experiment {args.name!r} (available: {', '.join(sorted(found)) or 'none'})",
               file=sys.stderr)
         return 2
-    import inspect
     module = found[args.name]
     accepted = inspect.signature(module.run).parameters
     options = {}
@@ -184,9 +190,9 @@ def cmd_experiment(args) -> int:
                   "runs); run it without --transport", file=sys.stderr)
             return 2
         if getattr(module, "TRANSPORT", None) == "pbvs":
-            from .pbvs_transport import run_pbvs_dds as run_dds
+            from .pbvs_transport import run_pbvs_dds as run_dds   # deferred: rclpy, only over DDS
         else:
-            from .transport import run_dds
+            from .transport import run_dds                       # deferred: rclpy, only over DDS
         options["transport"] = run_dds
     if args.only:
         if "only" not in accepted:
@@ -202,8 +208,7 @@ def cmd_experiment(args) -> int:
     if options.get("sensors") and "seed" in accepted:
         options["seed"] = args.seed
     if options.get("mismatch"):
-        from hydro_common.errors import ModelError
-        from hydro_sim.mismatch import parse
+        from hydro_sim.mismatch import parse          # deferred: the plants, only for a mismatch
         try:
             parse(options["mismatch"], "--mismatch")
         except ModelError as exc:
@@ -230,18 +235,12 @@ def cmd_calibrate(args) -> int:
     merged into the controller's default gains and written as a gains file: what a user does on a
     real rig before ``controller_node --ros-args -p gains:=FILE`` (the node's own ``calibrate``
     identifies on its nominal model)."""
-    from pathlib import Path
-
-    import numpy as np
-    import yaml
-
-    from hydro_common.errors import ModelError
-    from hydro_control.base import GainError
-    from hydro_control.calibration import calibrate, comparison_table
-    from hydro_control.registry import CALIBRATED, model_name, read_gains, resolve_gains
-    from hydro_sim.mismatch import describe, machine_description, parse
-    from hydro_sim.plant import load_plant
-    from hydro_sim.sensors import sensor_names
+    from hydro_control.base import GainError  # deferred: the controllers and plants
+    from hydro_control.calibration import calibrate, comparison_table  # deferred: the controllers and plants
+    from hydro_control.registry import CALIBRATED, model_name, read_gains, resolve_gains  # deferred: the controllers and plants
+    from hydro_sim.mismatch import describe, machine_description, parse  # deferred: the controllers and plants
+    from hydro_sim.plant import load_plant  # deferred: the controllers and plants
+    from hydro_sim.sensors import sensor_names  # deferred: the controllers and plants
 
     family = ("velocity", "computed_force", "velocity+mccpm", "computed_force+mccpm")
     if args.controller not in family:
@@ -270,6 +269,47 @@ def cmd_calibrate(args) -> int:
     print("k1 (V per m/s or rad/s): " + ", ".join(f"{x:.4g}" for x in result["k1"]))
     print("k2 (V per N or N·m):     " + ", ".join(f"{x:.4g}" for x in result["k2"]))
     print(f"wrote {out}: controller_node --ros-args -p controller:={args.controller} -p gains:={out}")
+    return 0
+
+
+def cmd_view(args) -> int:
+    """``hydro view BAG``: replay a bag (view.View); ``hydro view``: the live view (view_node)."""
+    if not args.bag:
+        from .view_node import main as live            # deferred: rclpy, only for the live view
+        ros_args = ["--ros-args", "-p", f"host:={args.host}", "-p", f"port:={args.port}",
+                    "-p", f"window:={args.window}", "-p", f"rate:={args.rate}"]
+        if args.robot:
+            ros_args += ["-p", f"robot:={args.robot}"]
+        return live(["hydro_view"] + ros_args + list(args.ros_args or []))   # later --ros-args win
+    from .scene import robot_for_joints, scene_for     # deferred: the plants and pinocchio, only for a replay
+    from .timeline import Timeline, read_bag          # deferred: only for a replay
+    from .view import View                             # deferred: only for a replay
+    try:
+        timeline = read_bag(args.bag)
+        robot = args.robot or robot_for_joints(timeline.joint_names)
+        scene = scene_for(robot)
+        if list(scene.joint_names) != timeline.joint_names:
+            raise ModelError(f"{args.bag}: joints {timeline.joint_names} are not {robot}'s {scene.joint_names}")
+        if timeline.u.shape[1] not in (0, len(scene.actuator_names)):
+            raise ModelError(f"{args.bag}: {timeline.u.shape[1]} actuators, {robot} has {len(scene.actuator_names)}")
+        timeline.actuator_names = list(scene.actuator_names)
+        if timeline.u.shape[1] == 0:
+            timeline = Timeline(timeline.joint_names, scene.actuator_names, timeline.t, q=timeline.q,
+                                q_d=timeline.q_d)
+        view = View(scene, host=args.host, port=args.port, window=args.window,
+                    title=f"{args.bag} · {robot}", replay=timeline)
+    except (ModelError, OSError) as exc:
+        print(f"hydro view: error: {exc}", file=sys.stderr)
+        return 2
+    view.show(timeline, 0)
+    print(f"hydro view: http://{args.host}:{view.port}/  ({args.bag}: {robot}, "
+          f"{timeline.t[-1] - timeline.t[0]:.3f} s, {len(timeline)} samples; Ctrl-C to stop)", flush=True)
+    try:
+        view.run_replay(rate=args.rate)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        view.close()
     return 0
 
 

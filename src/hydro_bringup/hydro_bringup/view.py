@@ -12,6 +12,8 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import viser
+import viser.uplot as up
 
 from .scene import MachineScene
 from .timeline import Timeline
@@ -31,8 +33,6 @@ class View:
 
     def __init__(self, scene: MachineScene, *, host: str = "127.0.0.1", port: int = 8080,
                  window: float = 5.0, title: str = "", replay: Timeline | None = None):
-        import viser
-
         self.scene = scene
         self.window = float(window)
         self.server = server = viser.ViserServer(host=host, port=port, verbose=False)
@@ -100,7 +100,6 @@ class View:
             h.visible = visible
 
     def _charts(self, gui) -> None:
-        import viser.uplot as up
         scales = {"x": up.Scale(time=False, auto=True)}
         self.q_charts, self.p_charts = [], []
         empty = np.zeros(2)
@@ -205,46 +204,3 @@ class View:
     def close(self) -> None:
         self.server.stop()
 
-
-def cmd_view(args) -> int:
-    """``hydro view BAG``: replay a bag; ``hydro view``: the live view (view_node)."""
-    import sys
-
-    from hydro_common.errors import ModelError
-    if not args.bag:
-        from .view_node import main as live
-        ros_args = ["--ros-args", "-p", f"host:={args.host}", "-p", f"port:={args.port}",
-                    "-p", f"window:={args.window}", "-p", f"rate:={args.rate}"]
-        if args.robot:
-            ros_args += ["-p", f"robot:={args.robot}"]
-        return live(["hydro_view"] + ros_args + list(args.ros_args or []))   # later --ros-args win
-    from .scene import robot_for_joints, scene_for
-    from .timeline import read_bag
-    try:
-        timeline = read_bag(args.bag)
-        robot = args.robot or robot_for_joints(timeline.joint_names)
-        scene = scene_for(robot)
-        if list(scene.joint_names) != timeline.joint_names:
-            raise ModelError(f"{args.bag}: joints {timeline.joint_names} are not {robot}'s {scene.joint_names}")
-        if timeline.u.shape[1] not in (0, len(scene.actuator_names)):
-            raise ModelError(f"{args.bag}: {timeline.u.shape[1]} actuators, {robot} has {len(scene.actuator_names)}")
-        timeline.actuator_names = list(scene.actuator_names)
-        if timeline.u.shape[1] == 0:
-            from .timeline import Timeline
-            timeline = Timeline(timeline.joint_names, scene.actuator_names, timeline.t, q=timeline.q,
-                                q_d=timeline.q_d)
-        view = View(scene, host=args.host, port=args.port, window=args.window,
-                    title=f"{args.bag} · {robot}", replay=timeline)
-    except (ModelError, OSError) as exc:
-        print(f"hydro view: error: {exc}", file=sys.stderr)
-        return 2
-    view.show(timeline, 0)
-    print(f"hydro view: http://{args.host}:{view.port}/  ({args.bag}: {robot}, "
-          f"{timeline.t[-1] - timeline.t[0]:.3f} s, {len(timeline)} samples; Ctrl-C to stop)", flush=True)
-    try:
-        view.run_replay(rate=args.rate)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        view.close()
-    return 0

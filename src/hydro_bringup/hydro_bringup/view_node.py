@@ -24,7 +24,11 @@ from std_msgs.msg import Float64MultiArray, String
 
 from hydro_common.errors import ModelError
 from hydro_common.layout import HYDRAULICS, REFERENCE, VALVE_COMMAND, LayoutError
-from hydro_common.node import PolledSubscription, as_float, as_int, declare, run_node
+from hydro_common.node import PolledSubscription, as_float, as_int, declare, run_node, spin_node
+
+from .scene import robot_for_joints, scene_for
+from .timeline import LiveTimeline
+from .view import View
 
 
 class ViewNode(Node):
@@ -55,9 +59,6 @@ class ViewNode(Node):
         return msgs[-1] if msgs else None
 
     def start_view(self, robot: str) -> None:
-        from .scene import scene_for
-        from .timeline import LiveTimeline
-        from .view import View
         scene = scene_for(robot)
         self.view = View(scene, host=self.host, port=self.port, window=self.window, title=f"live · {robot}")
         self.timeline = LiveTimeline(scene.joint_names, scene.actuator_names,
@@ -74,7 +75,6 @@ class ViewNode(Node):
         if self.view is None:
             robot = self.robot or self.urdf_robot
             if not robot and js is not None:
-                from .scene import robot_for_joints
                 robot = robot_for_joints(list(js.name))
             if not robot:
                 return
@@ -118,8 +118,6 @@ class ViewNode(Node):
 
 
 def main(args=None) -> int:
-    from hydro_common.node import spin_node
-
     def spin(node):
         try:
             return spin_node(node, loop=node.loop)
