@@ -11,7 +11,7 @@ OUT    ?= results
 export AMENT_PREFIX_PATH := $(abspath $(VENV))
 unexport _ROS_WHEELS_BOOTSTRAP_COMPLETE
 
-.PHONY: venv demo test bench soak urdf screenshots browser clean
+.PHONY: venv dev demo test test-fast bench soak urdf screenshots browser clean
 
 venv: $(VENV)/.hydro-installed
 
@@ -21,11 +21,38 @@ $(VENV)/.deps-installed: requirements.txt
 	touch $@
 
 # Regular (not editable) install: puts package markers and share/<pkg> into the venv's ament index.
+# It replaces a development install (make dev): its share/<pkg> links are removed first (rm does not
+# follow them), so nothing is written through them into the source tree.
 $(VENV)/.hydro-installed: $(VENV)/.deps-installed $(SOURCES)
+	rm -f $(VENV)/.hydro-dev
+	rm -rf $(addprefix $(VENV)/share/,$(notdir $(PKGS)))
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation --force-reinstall $(PKGS)
 	$(PY) ros2_ws/bootstrap.py
 	rm -rf $(addsuffix /build,$(PKGS)) $(addsuffix /*.egg-info,$(PKGS))
 	touch $@
+
+# Development install (README "Development"): every package editable (pip install -e), so an edit under
+# src/ or config/ is seen at once by Python, the node executables and `ros2 run`; ros2_ws/bootstrap.py
+# links share/<pkg> (package.xml, config folders, launch files) to the source tree and writes
+# lib/<pkg>/<exe>. Redone only when a setup.py, setup.cfg or package.xml changes (a new executable or
+# config folder). make venv / make test replace it by the regular install; make dev switches back.
+DEV_INPUTS := $(foreach p,$(PKGS),$(p)/setup.py $(p)/setup.cfg $(p)/package.xml) src/hydro_setup.py \
+              ros2_ws/bootstrap.py
+dev: $(VENV)/.hydro-dev
+
+$(VENV)/.hydro-dev: $(VENV)/.deps-installed $(DEV_INPUTS)
+	rm -f $(VENV)/.hydro-installed
+	rm -rf $(addprefix $(VENV)/share/,$(notdir $(PKGS)))
+	$(PY) -m pip install --quiet --no-deps --no-build-isolation $(foreach p,$(PKGS),-e $(p))
+	$(PY) ros2_ws/bootstrap.py
+	rm -rf $(addsuffix /build,$(PKGS)) $(addsuffix /*.egg-info,$(PKGS))
+	touch $@
+
+# The unit tier (pytest.ini's markers): no node processes or DDS, nothing slow, no browser, no network
+# namespaces; on the development install, so it tests the working tree as it is (≤ 2 min here).
+FAST := not dds and not slow and not browser and not netns
+test-fast: $(VENV)/.hydro-dev
+	$(PY) -m pytest -q -m "$(FAST)" tests
 
 # The hdhsm7 plant and its valve signal in lockstep, recorded to a rosbag2 (MCAP) bag, then a results
 # table and plots; the closed loop (platform3: plant, trajectory, feedforward, computed-force

@@ -6,8 +6,16 @@ console_scripts go to <venv>/bin, not to <prefix>/lib/<pkg>/ where `ros2 run` lo
 writes one executable per console_script entry point of each hydro package into
 <venv>/lib/<pkg>/, and an environment file <venv>/setup.sh (also sourced by bin/activate) that
 sets AMENT_PREFIX_PATH to the venv. Run it with the venv's python after `pip install`.
+
+An editable install (`pip install -e`, `make dev`) installs no data files: for each package installed
+editable this script writes its ament index marker and links share/<pkg>/package.xml, its config
+folders (setup.py: config=[...]) and its launch folder (launch=True) to the source tree, so an edit
+there is seen at once, as the Python modules are.
 """
+import ast
+import json
 import os
+import shutil
 import stat
 import sys
 from importlib import metadata
@@ -18,17 +26,66 @@ PACKAGES = ("hydro_common", "hydro_dynamics", "hydro_sim", "hydro_control", "hyd
 MARK = "# hydro: AMENT_PREFIX_PATH"
 
 
+def editable_source(dist) -> Path | None:
+    """The source directory of a package installed editable (pip's direct_url.json), else None."""
+    try:
+        info = json.loads(dist.read_text("direct_url.json") or "{}")
+    except ValueError:
+        return None
+    url = info.get("url", "")
+    if not info.get("dir_info", {}).get("editable") or not url.startswith("file://"):
+        return None
+    return Path(url[len("file://"):])
+
+
+def setup_data(source: Path) -> tuple[list, bool]:
+    """(config folders, launch?) that source/setup.py passes to ament_python_package (read, not run)."""
+    for node in ast.walk(ast.parse((source / "setup.py").read_text())):
+        if isinstance(node, ast.Call) and getattr(node.func, "id", "") == "ament_python_package":
+            kw = {k.arg: ast.literal_eval(k.value) for k in node.keywords if k.arg in ("config", "launch")}
+            return list(kw.get("config", [])), bool(kw.get("launch", False))
+    raise ValueError(f"{source / 'setup.py'}: no ament_python_package(...) call")
+
+
+def _link(path: Path, target: Path) -> None:
+    if path.is_symlink() or path.is_file():
+        path.unlink()
+    elif path.is_dir():                     # a regular install's copy, in the prefix: not the source
+        shutil.rmtree(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.symlink_to(target)
+
+
+def link_share(prefix: Path, pkg: str, source: Path) -> None:
+    """What a regular install puts into share/ for pkg, as links to the source tree."""
+    marker = prefix / "share" / "ament_index" / "resource_index" / "packages" / pkg
+    marker.parent.mkdir(parents=True, exist_ok=True)
+    marker.write_text("")
+    share = prefix / "share" / pkg
+    _link(share / "package.xml", source / "package.xml")
+    folders, launch = setup_data(source)
+    repo_config = (source / ".." / ".." / "config").resolve()     # as src/hydro_setup.py finds it
+    for folder in folders:
+        _link(share / "config" / folder, repo_config / folder)
+    if launch:
+        _link(share / "launch", source / "launch")
+
+
 def main() -> int:
     prefix = Path(sys.prefix)
-    written = []
+    written, linked = [], []
     for pkg in PACKAGES:
         try:
             dist = metadata.distribution(pkg)
         except metadata.PackageNotFoundError:
             continue
-        if not (prefix / "share" / "ament_index" / "resource_index" / "packages" / pkg).exists():
-            print(f"error: {pkg} has no ament index marker in {prefix}/share (installed editable?)",
-                  file=sys.stderr)
+        source = editable_source(dist)
+        if source is not None:
+            link_share(prefix, pkg, source)
+            linked.append(pkg)
+        elif not (prefix / "share" / "ament_index" / "resource_index" / "packages" / pkg).exists():
+            print(f"error: {pkg} has no ament index marker in {prefix}/share: reinstall it "
+                  f"(make venv, or make dev for an editable install)", file=sys.stderr)
             return 1
         lib = prefix / "lib" / pkg
         lib.mkdir(parents=True, exist_ok=True)
@@ -48,7 +105,8 @@ def main() -> int:
     if activate.exists() and MARK not in activate.read_text():
         with activate.open("a") as fh:
             fh.write(f'\n{MARK}\n. "{setup_sh}"\n')
-    print(f"ament prefix {prefix}: lib/{', lib/'.join(written) or '(no executables)'}")
+    print(f"ament prefix {prefix}: lib/{', lib/'.join(written) or '(no executables)'}"
+          + (f"; share/ linked to the source of {', '.join(linked)} (editable)" if linked else ""))
     return 0
 
 
