@@ -1,13 +1,24 @@
 """Robot models: URDF (Pinocchio) plus the YAML facts URDF cannot hold (no rclpy).
 
-``load_robot("hdhsm7")`` reads ``config/robots/hdhsm7.yaml`` and the URDF it names, validates every
+``load_robot("hdhsm7")`` reads ``config/robots/hdhsm7.yaml`` (or any YAML by path), validates every
 inertia, builds the ``pinocchio.Model`` with the YAML's gravity, the independent Euler–Lagrange
 formulation and the actuators/transmissions.
+
+One source of truth: a serial robot's YAML holds its whole rigid-body description (``kinematics``,
+``links``, ``fixed_links``), so the model is built from the URDF **generated from the YAML at load**
+(:func:`robot_urdf`). The file the YAML's ``urdf`` key names (relative to the YAML's folder) is that
+generated text kept on disk for the tools that read a file (``robot_description``, rviz2, the web
+view): written there when missing, and **refused** when it exists and disagrees — one line naming
+the robot, the first differing link or joint, both values and how to regenerate it.
 """
 from __future__ import annotations
 
 import os
+import tempfile
+import xml.etree.ElementTree as ET
 from pathlib import Path
+
+import yaml
 
 import numpy as np
 import pinocchio as pin
@@ -20,24 +31,86 @@ from .actuation import Actuator, parse_actuator
 from .lagrange import LagrangeDynamics
 from .inertia import check_inertia
 from .urdf_chain import Body, parse_urdf
+from .urdf_gen import generate_urdf, urdf_differences, urdf_owners
 
 
 def available_robots() -> list[str]:
-    return sorted(p.stem for p in robots_directory().glob("*.yaml") if (p.with_suffix(".urdf")).exists())
+    """The serial robots of config/robots (their URDF is generated from the YAML if missing)."""
+    names = []
+    for path in sorted(robots_directory().glob("*.yaml")):
+        try:
+            desc = yaml.safe_load(path.read_text())
+        except (OSError, yaml.YAMLError):
+            continue
+        if isinstance(desc, dict) and desc.get("type", "serial") == "serial" and "kinematics" in desc:
+            names.append(path.stem)
+    return names
+
+
+def _write_atomically(path: Path, text: str) -> Path:
+    """Write ``text`` to ``path`` (all at once: processes loading the robot together see a whole
+    file); into a private folder if ``path``'s is not writable. Returns where it was written."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        tmp.write_text(text)
+        os.replace(tmp, path)
+        return path
+    except OSError:
+        private = Path(tempfile.mkdtemp(prefix="hydro-urdf-")) / path.name
+        private.write_text(text)
+        return private
+
+
+def robot_urdf(description: dict, directory, source=None) -> tuple[Path, str]:
+    """(path, text) of a serial robot's URDF: ``text`` generated from ``description`` (the YAML,
+    the one source of truth), ``path`` the file its ``urdf`` key names relative to ``directory`` (the
+    YAML's folder; absolute paths as they are) — written there if missing. An existing file that
+    describes another robot (a link's mass, inertia or centre of mass, a joint, a visual, the name)
+    is refused with one line naming the robot, the first difference with both values and the
+    remedy; its impossible inertias are refused by :func:`parse_urdf` with their reason first."""
+    name = description["name"]
+    text = generate_urdf(description)
+    path = Path(directory) / description["urdf"]
+    if not path.is_file():
+        return _write_atomically(path, text), text
+    on_disk = path.read_text()
+    if on_disk == text:
+        return path, text
+    try:
+        parse_urdf(on_disk, source=str(path))          # an impossible tensor: its own reason (InertiaError)
+        differences = urdf_differences(text, on_disk)
+    except ET.ParseError as exc:
+        differences = [("URDF", "generated", f"not valid XML ({exc})")]
+    if not differences:
+        return path, text                              # the same robot in other formatting
+    what, ours, theirs = differences[0]
+    more = f" (and {len(differences) - 1} more differences)" if len(differences) > 1 else ""
+    owners = urdf_owners(path, on_disk)
+    yaml_path = Path(source) if source is not None else next(iter(urdf_owners(path, text)), None)
+    here = yaml_path.name if yaml_path is not None else f"{name}'s YAML"
+    if owners:
+        remedy = (f"{path.name} is {owners[0].name}'s URDF: give this robot its own file (its YAML's "
+                  f"'urdf' key)")
+    else:
+        command = f"python tools/gen_urdf.py {yaml_path}" if yaml_path is not None else "python tools/gen_urdf.py"
+        remedy = (f"the URDF is generated from the YAML: regenerate it ({command}) or delete it "
+                  f"(a missing URDF is generated at load)")
+    raise ModelError(f"{name}: {what} is {ours} in {here} but {theirs} in {path}{more}; {remedy}")
 
 
 class Robot:
     """One robot: kinematics, rigid-body dynamics (NERM and Lagrange) and actuation."""
 
-    def __init__(self, description: dict, directory: Path):
+    def __init__(self, description: dict, directory: Path, source=None):
+        """``description`` a parsed serial-robot YAML, ``directory`` its folder (where relative paths
+        are resolved), ``source`` the YAML's path if known (named in errors)."""
         self.description = description
         name = description.get("name") if isinstance(description, dict) else None
         spec = validate(SerialRobot, description, str(name or directory))
         self.name = spec.name
-        self.urdf_path = Path(directory) / spec.urdf
-        if not self.urdf_path.is_file():
-            raise ModelError(f"{self.name}.urdf: file {self.urdf_path} not found")
-        urdf_text = self.urdf_path.read_text()
+        self.urdf_path, urdf_text = robot_urdf(description, directory, source)
+        self.urdf_text = urdf_text         # the model's URDF (= the file at urdf_path)
         self.chain = parse_urdf(urdf_text, source=str(self.urdf_path))  # validates inertias
         gravity = np.asarray(spec.gravity, dtype=float)
         self.model = pin.buildModelFromXML(urdf_text)
@@ -147,6 +220,7 @@ class Robot:
 
 
 def load_robot(name: str) -> Robot:
-    """Load ``config/robots/<name>.yaml`` (or a path to such a YAML) and its URDF."""
+    """Load ``config/robots/<name>.yaml`` (or a path to such a YAML anywhere) and its URDF
+    (generated from it: :func:`robot_urdf`)."""
     path, description = read_description(name)
-    return Robot(description, path.parent)
+    return Robot(description, path.parent, source=path)

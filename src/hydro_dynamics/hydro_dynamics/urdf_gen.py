@@ -24,13 +24,18 @@ Visual geometry (each ``<visual>`` has an equal ``<collision>``; ``<inertial>`` 
 Materials: ``link`` (a YAML primitive), ``link_equivalent`` (the equivalent box), ``payload`` (a
 fixed link with mass, also its equivalent box). The hydraulic cylinders are not URDF joints (linkages between pivot points,
 ``actuators[].transmission``): they are not links here — the web view computes them from the linkage.
+
+:func:`urdf_differences` says how a URDF on disk differs from the text a YAML generates (the loader,
+hydro_dynamics.robot.robot_urdf, refuses a URDF that disagrees with its YAML).
 """
 from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
+import yaml
 
 from hydro_common.descriptions import SerialRobot
 from hydro_common.errors import ModelError
@@ -249,4 +254,88 @@ def generate_urdf(desc: dict) -> str:
     return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
 
-__all__ = ["generate_urdf", "link_inertia", "link_visual", "ModelError", "InertiaError"]
+# -- comparing a URDF with the one its YAML generates --------------------------------------------------
+_PHRASES = {"inertial/mass value": "mass", "inertial/origin xyz": "centre of mass (inertial origin xyz)",
+            "inertial/origin rpy": "inertia frame (inertial origin rpy)", "origin xyz": "origin xyz",
+            "origin rpy": "origin rpy", "axis xyz": "axis"}
+
+
+def _numbers(text):
+    try:
+        return np.array([float(v) for v in text.split()])
+    except (AttributeError, ValueError):
+        return None
+
+
+def _same(a, b) -> bool:
+    x, y = _numbers(a), _numbers(b)
+    if x is not None and y is not None and x.shape == y.shape and x.size:
+        return bool(np.allclose(x, y, rtol=1e-9, atol=1e-12))
+    return a == b
+
+
+def _compare(x, y, where, path, out):
+    for attr in dict.fromkeys([*x.attrib, *y.attrib]):
+        if not path and attr == "name":
+            continue
+        a, b = x.get(attr), y.get(attr)
+        if not _same(a, b):
+            key = "/".join(path) + (" " if path else "") + attr
+            inertia = path == ["inertial", "inertia"]
+            out.append((f"{where} {'inertia ' + attr if inertia else _PHRASES.get(key, key)}",
+                        "absent" if a is None else a, "absent" if b is None else b))
+    for tag in dict.fromkeys([c.tag for c in x] + [c.tag for c in y]):
+        xs, ys = x.findall(tag), y.findall(tag)
+        if len(xs) != len(ys):
+            out.append((f"{where} {'/'.join(path + [tag])} count", str(len(xs)), str(len(ys))))
+            continue
+        for cx, cy in zip(xs, ys):
+            _compare(cx, cy, where, path + [tag], out)
+
+
+def urdf_differences(expected: str, actual: str) -> list[tuple[str, str, str]]:
+    """How URDF text ``actual`` differs from ``expected`` (the text a YAML generates): a list of
+    (what, expected value, actual value), e.g. ("link 'L3' mass", "600.0", "500.0"), in the order
+    of ``expected``. Links, joints and materials are matched by name, their children by tag (in
+    order); numbers compare to a relative 1e-9 (another writer's formatting is no difference);
+    comments and layout are ignored. Empty if both describe the same robot."""
+    a, b = ET.fromstring(expected), ET.fromstring(actual)
+    out = []
+    for tag in ("link", "joint", "material"):
+        xs = {e.get("name"): e for e in a.findall(tag)}
+        ys = {e.get("name"): e for e in b.findall(tag)}
+        for name, x in xs.items():
+            if name in ys:
+                _compare(x, ys[name], f"{tag} '{name}'", [], out)
+            else:
+                out.append((f"{tag} '{name}'", "present", "absent"))
+        out.extend((f"{tag} '{name}'", "absent", "present") for name in ys if name not in xs)
+    if a.get("name") != b.get("name"):
+        out.append(("robot name", repr(a.get("name")), repr(b.get("name"))))
+    return out
+
+
+def _urdf_of(yaml_path: Path):
+    """(resolved URDF path, generated text) of a serial robot YAML, or None if it is none."""
+    try:
+        desc = yaml.safe_load(yaml_path.read_text())
+        if not (isinstance(desc, dict) and isinstance(desc.get("urdf"), str) and "kinematics" in desc):
+            return None
+        return (yaml_path.parent / desc["urdf"]).resolve(), generate_urdf(desc)
+    except Exception:                  # noqa: BLE001 — any unreadable neighbour is simply not an owner
+        return None
+
+
+def urdf_owners(urdf: Path, text: str) -> list[Path]:
+    """The YAMLs in ``urdf``'s folder whose ``urdf`` key names it and that generate exactly ``text``
+    (whose URDF that file is: a copied YAML still naming the original's URDF must not claim it)."""
+    urdf = Path(urdf).resolve()
+    owners = []
+    for candidate in sorted(urdf.parent.glob("*.y*ml")):
+        found = _urdf_of(candidate)
+        if found is not None and found[0] == urdf and found[1] == text:
+            owners.append(candidate)
+    return owners
+
+
+__all__ = ["generate_urdf", "urdf_differences", "urdf_owners", "link_inertia", "link_visual", "ModelError", "InertiaError"]
