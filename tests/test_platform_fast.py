@@ -8,9 +8,9 @@ import copy
 import numpy as np
 import pytest
 
+from hydro_dynamics.compiled_platform import CompiledPlatform3
 from hydro_dynamics.parallel import (PLATFORM_TRAJECTORIES, Platform3, PlatformError, load_platform,
                                      platform_trajectory)
-from hydro_dynamics.parallel_kernels import CompiledPlatform3
 from hydro_sim.plant import PlatformPlant
 from test_parallel import power_balance, random_poses, smooth
 

@@ -15,6 +15,8 @@ import numpy as np
 
 from hydro_common.paths import read_description
 
+from .compiled_platform import CompiledPlatform3
+from .parallel import Platform3
 from .robot import Robot
 
 
@@ -38,7 +40,6 @@ class PlatformFeedforward:
     """The platform's feedforward rows (τ_ff = J⁻ᵀF_ff on z, α, β; F_ff the leg forces)."""
 
     def __init__(self, platform, payload=None, compiled: bool = True):
-        from .parallel_kernels import CompiledPlatform3
         self.platform = CompiledPlatform3(platform) if compiled else platform
         self.payload = payload
         self.nq = 3
@@ -56,6 +57,5 @@ def load_feedforward(name, method: str = "nerm"):
     (path, description) pair such as hydro_sim.plant.variant_description returns)."""
     path, desc = name if isinstance(name, tuple) else read_description(name)
     if desc.get("type") == "parallel_platform":
-        from .parallel import Platform3
         return PlatformFeedforward(Platform3(desc, desc.get("name", path.stem)))
     return Feedforward(Robot(desc, path.parent), method)

@@ -8,7 +8,8 @@ the readable reference; tests/test_platform_fast.py keeps the two equal (≤ 1e-
 
 Written for one pose and one motion at a time (no batch axis) with scalar 3-tuples, so a call costs
 about a microsecond instead of the numpy model's ~100 µs of small-array overhead — for the platform
-plant (hydro_sim.platform_kernels), whose RK4 stage calls the forward dynamics.
+plant (hydro_sim.platform_kernels), whose RK4 stage calls the forward dynamics. Platform3's interface
+on these kernels is :class:`hydro_dynamics.compiled_platform.CompiledPlatform3`.
 
 Parameters are packed once from a Platform3 by :func:`pack`: ``geo`` (the scalars, columns G_*),
 ``p_a`` (3, 3) platform joints ᴾa_i, ``b`` (3, 3) base joints ᵂb_i and ``bodies`` (k, 13) the rigid
@@ -28,7 +29,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .parallel import LegState, Platform3, PlatformError
+from .parallel import Platform3
+from .vec3 import add, cross, dot, row, scale, sub
 
 # geo columns
 G_MIN, G_MAX, G_MCYL, G_ECYL, G_ICYL, G_MPIS, G_EPIS, G_IPIS, G_GX, G_GY, G_GZ = range(11)
@@ -63,44 +65,6 @@ def pack(platform: Platform3, payload=None) -> PlatformParams:
                           rows)
 
 
-# -- 3-vectors as tuples ---------------------------------------------------------------------------
-@njit(cache=True, inline="always")
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-@njit(cache=True, inline="always")
-def _dot(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-@njit(cache=True, inline="always")
-def _add(a, b):
-    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
-
-
-@njit(cache=True, inline="always")
-def _sub(a, b):
-    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
-
-
-@njit(cache=True, inline="always")
-def _scale(s, a):
-    return (s * a[0], s * a[1], s * a[2])
-
-
-@njit(cache=True, inline="always")
-def _row(m, i):
-    return (m[i, 0], m[i, 1], m[i, 2])
-
-
-@njit(cache=True, inline="always")
-def _matvec(m, v):
-    return (m[0, 0] * v[0] + m[0, 1] * v[1] + m[0, 2] * v[2],
-            m[1, 0] * v[0] + m[1, 1] * v[1] + m[1, 2] * v[2],
-            m[2, 0] * v[0] + m[2, 1] * v[1] + m[2, 2] * v[2])
-
-
 # -- the work buffer -----------------------------------------------------------------------------
 # One (rows, 3) float array W per call chain, addressed by row (numba array views and reshapes cost
 # ~50 ns each, more than the arithmetic here): R, r_i = R·ᴾa_i, n_i, lengths, J⁻¹, (J⁻¹)⁻¹, M,
@@ -133,10 +97,10 @@ def geometry(q, p_a, b, geo, check, W):
     W[W_TRIG, 0], W[W_TRIG, 1], W[W_TRIG, 2] = cb, sb, 0.0
     status = OK
     for i in range(3):
-        pa = _row(p_a, i)
-        ri = (_dot(_row(W, W_R), pa), _dot(_row(W, W_R + 1), pa), _dot(_row(W, W_R + 2), pa))
+        pa = row(p_a, i)
+        ri = (dot(row(W, W_R), pa), dot(row(W, W_R + 1), pa), dot(row(W, W_R + 2), pa))
         vec = (ri[0] - b[i, 0], ri[1] - b[i, 1], q[0] + ri[2] - b[i, 2])
-        ln = math.sqrt(_dot(vec, vec))
+        ln = math.sqrt(dot(vec, vec))
         for k in range(3):
             W[W_r + i, k] = ri[k]
             W[W_n + i, k] = vec[k] / ln
@@ -158,14 +122,14 @@ def _omegas(cb, sb, qd, qdd):
 @njit(cache=True, inline="always")
 def _leg_motion(qd0, qdd0, omega, omega_dot, ri, ni, ln):
     """ȧ_i (2.14), ä_i (2.18), l̇_i (2.15), l̈_i (d/dt of 2.15), ω_i (2.20), ω̇_i (2.21)."""
-    a_dot = _cross(omega, ri)
+    a_dot = cross(omega, ri)
     a_dot = (a_dot[0], a_dot[1], a_dot[2] + qd0)
-    a_ddot = _add(_cross(omega_dot, ri), _cross(omega, _cross(omega, ri)))
+    a_ddot = add(cross(omega_dot, ri), cross(omega, cross(omega, ri)))
     a_ddot = (a_ddot[0], a_ddot[1], a_ddot[2] + qdd0)
-    rate = _dot(a_dot, ni)
-    acc = _dot(a_ddot, ni) + (_dot(a_dot, a_dot) - rate * rate) / ln
-    w = _scale(1.0 / ln, _cross(ni, a_dot))
-    wd = _scale(1.0 / ln, _sub(_cross(ni, a_ddot), _scale(2.0 * rate, w)))
+    rate = dot(a_dot, ni)
+    acc = dot(a_ddot, ni) + (dot(a_dot, a_dot) - rate * rate) / ln
+    w = scale(1.0 / ln, cross(ni, a_dot))
+    wd = scale(1.0 / ln, sub(cross(ni, a_ddot), scale(2.0 * rate, w)))
     return a_dot, a_ddot, rate, acc, w, wd
 
 
@@ -176,9 +140,9 @@ def _inverse_jacobian(W):
     e_a = (W[W_TRIG, 0], 0.0, -W[W_TRIG, 1])
     j = W_JINV
     for i in range(3):
-        rxn = _cross(_row(W, W_r + i), _row(W, W_n + i))
+        rxn = cross(row(W, W_r + i), row(W, W_n + i))
         W[j + i, 0] = W[W_n + i, 2]
-        W[j + i, 1] = _dot(rxn, e_a)
+        W[j + i, 1] = dot(rxn, e_a)
         W[j + i, 2] = rxn[1]
     return (W[j, 0] * (W[j + 1, 1] * W[j + 2, 2] - W[j + 1, 2] * W[j + 2, 1])
             - W[j, 1] * (W[j + 1, 0] * W[j + 2, 2] - W[j + 1, 2] * W[j + 2, 0])
@@ -245,7 +209,7 @@ def prepare(q, p_a, b, geo, bodies, check, W):
     for k in range(nb):
         com = (bodies[k, 1], bodies[k, 2], bodies[k, 3])
         for i in range(3):
-            W[W_BODIES + k, i] = _dot(_row(W, W_R + i), com)
+            W[W_BODIES + k, i] = dot(row(W, W_R + i), com)
         base = W_BODIES + nb + 3 * k
         for i in range(3):               # R·I·Rᵀ
             for j in range(3):
@@ -263,20 +227,20 @@ def _leg_dynamics(i, qd0, qdd0, omega, omega_dot, e_a, g, geo, W):
     f_n·(e_β × r_i)) and the piston's own axial term m_p(a_p − g)·n_i (eq. 2.22–2.31, 2.40–2.41)."""
     m_cyl, e_cyl, i_cyl = geo[G_MCYL], geo[G_ECYL], geo[G_ICYL]
     m_pis, e_pis, i_pis = geo[G_MPIS], geo[G_EPIS], geo[G_IPIS]
-    ri, ni, ln = _row(W, W_r + i), _row(W, W_n + i), W[W_LEN, i]
+    ri, ni, ln = row(W, W_r + i), row(W, W_n + i), W[W_LEN, i]
     _, _, rate, acc, w, wd = _leg_motion(qd0, qdd0, omega, omega_dot, ri, ni, ln)
     s_pis = ln - e_pis
-    wxn = _cross(w, ni)
-    spin = _add(_cross(wd, ni), _cross(w, wxn))
-    acc_cyl = _scale(e_cyl, spin)                                                       # eq. 2.22
-    acc_pis = _add(_add(_scale(acc, ni), _scale(2.0 * rate, wxn)), _scale(s_pis, spin))   # eq. 2.23
-    d_pis = _sub(acc_pis, g)
+    wxn = cross(w, ni)
+    spin = add(cross(wd, ni), cross(w, wxn))
+    acc_cyl = scale(e_cyl, spin)                                                       # eq. 2.22
+    acc_pis = add(add(scale(acc, ni), scale(2.0 * rate, wxn)), scale(s_pis, spin))   # eq. 2.23
+    d_pis = sub(acc_pis, g)
     # moment balance of the leg about its base joint (2.25–2.31)
-    big_n = _add(_add(_scale(i_cyl + i_pis, wd),
-                      _cross(_scale(e_cyl, ni), _scale(m_cyl, _sub(acc_cyl, g)))),
-                 _cross(_scale(s_pis, ni), _scale(m_pis, d_pis)))
-    fn = _scale(1.0 / ln, _cross(ni, big_n))           # force of leg i on the platform, ⟂ n_i
-    return fn[2], _dot(fn, _cross(e_a, ri)), _dot(fn, _cross((0.0, 1.0, 0.0), ri)), m_pis * _dot(d_pis, ni)
+    big_n = add(add(scale(i_cyl + i_pis, wd),
+                      cross(scale(e_cyl, ni), scale(m_cyl, sub(acc_cyl, g)))),
+                 cross(scale(s_pis, ni), scale(m_pis, d_pis)))
+    fn = scale(1.0 / ln, cross(ni, big_n))           # force of leg i on the platform, ⟂ n_i
+    return fn[2], dot(fn, cross(e_a, ri)), dot(fn, cross((0.0, 1.0, 0.0), ri)), m_pis * dot(d_pis, ni)
 
 
 @njit(cache=True)
@@ -298,18 +262,18 @@ def dynamics(qd, qdd, g, geo, bodies, W):
     nb = bodies.shape[0]
     for k in range(nb):
         m = bodies[k, 0]
-        rk = _row(W, W_BODIES + k)
+        rk = row(W, W_BODIES + k)
         base = W_BODIES + nb + 3 * k
-        i0, i1, i2 = _row(W, base), _row(W, base + 1), _row(W, base + 2)      # R·I·Rᵀ
-        iw_wd = (_dot(i0, omega_dot), _dot(i1, omega_dot), _dot(i2, omega_dot))
-        iw_w = (_dot(i0, omega), _dot(i1, omega), _dot(i2, omega))
-        acc = _add(_cross(omega_dot, rk), _cross(omega, _cross(omega, rk)))
+        i0, i1, i2 = row(W, base), row(W, base + 1), row(W, base + 2)      # R·I·Rᵀ
+        iw_wd = (dot(i0, omega_dot), dot(i1, omega_dot), dot(i2, omega_dot))
+        iw_w = (dot(i0, omega), dot(i1, omega), dot(i2, omega))
+        acc = add(cross(omega_dot, rk), cross(omega, cross(omega, rk)))
         acc = (acc[0], acc[1], acc[2] + qdd[0])
-        force = _scale(m, _sub(acc, g))
-        moment = _add(iw_wd, _cross(omega, iw_w))
+        force = scale(m, sub(acc, g))
+        moment = add(iw_wd, cross(omega, iw_w))
         gz += force[2]
-        ga += _dot(force, _cross(e_a, rk)) + _dot(moment, e_a)
-        gb += _dot(force, _cross(e_b, rk)) + moment[1]
+        ga += dot(force, cross(e_a, rk)) + dot(moment, e_a)
+        gb += dot(force, cross(e_b, rk)) + moment[1]
     gz, ga, gb = gz - fn_z, ga - fn_a, gb - fn_b
     # f^a = Jᵀ C (eq. 2.36–2.39): F_k = Σ_j gen_j (J⁻¹)⁻¹[j, k], plus the pistons' axial terms
     j = W_JINVINV
@@ -339,8 +303,8 @@ def leg_states(q, qd, qdd, p_a, b, geo, check, a, r, n, length, a_dot, a_ddot, r
     status = geometry(q, p_a, b, geo, check, W)
     omega, omega_dot = _omegas(W[W_TRIG, 0], W[W_TRIG, 1], qd, qdd)
     for i in range(3):
-        ad, add, rt, ac, wi, wdi = _leg_motion(qd[0], qdd[0], omega, omega_dot, _row(W, W_r + i),
-                                               _row(W, W_n + i), W[W_LEN, i])
+        ad, add, rt, ac, wi, wdi = _leg_motion(qd[0], qdd[0], omega, omega_dot, row(W, W_r + i),
+                                               row(W, W_n + i), W[W_LEN, i])
         for k in range(3):
             r[i, k], n[i, k] = W[W_r + i, k], W[W_n + i, k]
             a[i, k] = r[i, k]
@@ -357,10 +321,10 @@ def leg_rates_work(q, qd, p_a, b, geo, check, length, rate, W):
     status = geometry(q, p_a, b, geo, check, W)
     omega = (qd[1] * W[W_TRIG, 0], qd[2], -qd[1] * W[W_TRIG, 1])
     for i in range(3):
-        a_dot = _cross(omega, _row(W, W_r + i))
+        a_dot = cross(omega, row(W, W_r + i))
         a_dot = (a_dot[0], a_dot[1], a_dot[2] + qd[0])
         length[i] = W[W_LEN, i]
-        rate[i] = _dot(a_dot, _row(W, W_n + i))
+        rate[i] = dot(a_dot, row(W, W_n + i))
     return status
 
 
@@ -429,13 +393,13 @@ def energy(q, qd, p_a, b, geo, bodies):
     geometry(q, p_a, b, geo, False, W)
     omega, _ = _omegas(W[W_TRIG, 0], W[W_TRIG, 1], qd, (0.0, 0.0, 0.0))
     g = (geo[G_GX], geo[G_GY], geo[G_GZ])
-    R0, R1, R2 = _row(W, W_R), _row(W, W_R + 1), _row(W, W_R + 2)
+    R0, R1, R2 = row(W, W_R), row(W, W_R + 1), row(W, W_R + 2)
     kin, pot = 0.0, 0.0
     for k in range(bodies.shape[0]):
         m = bodies[k, 0]
         com = (bodies[k, 1], bodies[k, 2], bodies[k, 3])
-        rk = (_dot(R0, com), _dot(R1, com), _dot(R2, com))
-        v = _cross(omega, rk)
+        rk = (dot(R0, com), dot(R1, com), dot(R2, com))
+        v = cross(omega, rk)
         v = (v[0], v[1], v[2] + qd[0])
         # ω·(R I Rᵀ)·ω = (Rᵀω)·I·(Rᵀω)
         wb = (R0[0] * omega[0] + R1[0] * omega[1] + R2[0] * omega[2],
@@ -444,100 +408,19 @@ def energy(q, qd, p_a, b, geo, bodies):
         i_omega = (bodies[k, 4] * wb[0] + bodies[k, 5] * wb[1] + bodies[k, 6] * wb[2],
                    bodies[k, 7] * wb[0] + bodies[k, 8] * wb[1] + bodies[k, 9] * wb[2],
                    bodies[k, 10] * wb[0] + bodies[k, 11] * wb[1] + bodies[k, 12] * wb[2])
-        kin += 0.5 * m * _dot(v, v) + 0.5 * _dot(wb, i_omega)
+        kin += 0.5 * m * dot(v, v) + 0.5 * dot(wb, i_omega)
         pot -= m * (g[0] * rk[0] + g[1] * rk[1] + g[2] * (q[0] + rk[2]))
     for i in range(3):
-        ni, ln = _row(W, W_n + i), W[W_LEN, i]
-        _, _, rate, _, w, _ = _leg_motion(qd[0], 0.0, omega, (0.0, 0.0, 0.0), _row(W, W_r + i), ni, ln)
-        wxn = _cross(w, ni)
-        v_cyl = _scale(geo[G_ECYL], wxn)
+        ni, ln = row(W, W_n + i), W[W_LEN, i]
+        _, _, rate, _, w, _ = _leg_motion(qd[0], 0.0, omega, (0.0, 0.0, 0.0), row(W, W_r + i), ni, ln)
+        wxn = cross(w, ni)
+        v_cyl = scale(geo[G_ECYL], wxn)
         s = ln - geo[G_EPIS]
-        v_pis = _add(_scale(rate, ni), _scale(s, wxn))
-        kin += 0.5 * (geo[G_MCYL] * _dot(v_cyl, v_cyl) + geo[G_MPIS] * _dot(v_pis, v_pis)
-                      + (geo[G_ICYL] + geo[G_IPIS]) * _dot(w, w))
-        bi = _row(b, i)
-        pos = _add(_scale(geo[G_MCYL], _add(bi, _scale(geo[G_ECYL], ni))),
-                   _scale(geo[G_MPIS], _add(bi, _scale(s, ni))))
-        pot -= _dot(g, pos)
+        v_pis = add(scale(rate, ni), scale(s, wxn))
+        kin += 0.5 * (geo[G_MCYL] * dot(v_cyl, v_cyl) + geo[G_MPIS] * dot(v_pis, v_pis)
+                      + (geo[G_ICYL] + geo[G_IPIS]) * dot(w, w))
+        bi = row(b, i)
+        pos = add(scale(geo[G_MCYL], add(bi, scale(geo[G_ECYL], ni))),
+                   scale(geo[G_MPIS], add(bi, scale(s, ni))))
+        pot -= dot(g, pos)
     return kin, pot
-
-
-# -- the Platform3 interface on the kernels --------------------------------------------------------
-class CompiledPlatform3:
-    """Platform3's dynamics interface (one pose and motion per call, no batch axis) on the kernels:
-    ``CompiledPlatform3(load_platform("platform3"))``. Kinematic and workspace functions not listed
-    here (forward_kinematics, workspace) are the reference's."""
-
-    def __init__(self, platform: Platform3):
-        self.platform = platform
-        self.name = platform.name
-        self.params = pack(platform)               # default payload
-        self.gravity = platform.gravity
-
-    def __getattr__(self, name):                   # geometry attributes (min_length, p_a, …)
-        return getattr(self.platform, name)
-
-    def _params(self, payload):
-        return self.params if payload is None or (isinstance(payload, str) and payload == "default") \
-            else pack(self.platform, payload)
-
-    def _raise(self, status, q, length=None):
-        if status == SINGULAR:
-            raise PlatformError(f"singular pose q = {np.asarray(q).tolist()}")
-        if status != OK:
-            # the reference's message (leg number, length and range)
-            self.platform._check_lengths(self.platform.leg_lengths(q, check=False))
-            raise PlatformError(f"pose unreachable: leg {status}")
-
-    @staticmethod
-    def _vec(x):
-        return np.ascontiguousarray(x, dtype=float)
-
-    def legs(self, q, qd=(0.0, 0.0, 0.0), qdd=(0.0, 0.0, 0.0), check: bool = True) -> LegState:
-        st = LegState(*(np.empty((3, 3)) for _ in range(3)), np.empty(3), np.empty((3, 3)), np.empty((3, 3)),
-                      np.empty(3), np.empty(3), np.empty((3, 3)), np.empty((3, 3)))
-        p = self.params
-        status = leg_states(self._vec(q), self._vec(qd), self._vec(qdd), p.p_a, p.b, p.geo, check, st.a, st.r,
-                            st.n, st.length, st.a_dot, st.a_ddot, st.rate, st.acc, st.omega, st.alpha)
-        self._raise(status, q)
-        return st
-
-    def leg_lengths(self, q, check: bool = True):
-        return self.legs(q, check=check).length
-
-    def leg_velocities(self, q, qd):
-        return self.legs(q, qd).rate
-
-    def leg_accelerations(self, q, qd, qdd):
-        return self.legs(q, qd, qdd).acc
-
-    def inverse_jacobian(self, q):
-        out = np.empty((3, 3))
-        p = self.params
-        inverse_jacobian(self._vec(q), p.p_a, p.b, p.geo, out)
-        return out
-
-    def inverse_dynamics(self, q, qd, qdd, payload=None, gravity=None):
-        p = self._params(payload)
-        g = self.gravity if gravity is None else gravity
-        out = np.empty(3)
-        self._raise(inverse_dynamics(self._vec(q), self._vec(qd), self._vec(qdd), self._vec(g), p.p_a, p.b,
-                                     p.geo, p.bodies, out), q)
-        return out
-
-    def mass_matrix(self, q, payload=None):
-        p = self._params(payload)
-        out = np.empty((3, 3))
-        self._raise(mass_matrix(self._vec(q), p.p_a, p.b, p.geo, p.bodies, out), q)
-        return out
-
-    def forward_dynamics(self, q, qd, forces, payload=None):
-        p = self._params(payload)
-        out = np.empty(3)
-        self._raise(forward_dynamics(self._vec(q), self._vec(qd), self._vec(forces), p.p_a, p.b, p.geo,
-                                     p.bodies, out), q)
-        return out
-
-    def energy(self, q, qd, payload=None):
-        p = self._params(payload)
-        return energy(self._vec(q), self._vec(qd), p.p_a, p.b, p.geo, p.bodies)
