@@ -1,5 +1,6 @@
 """Thesis path generation (seed 001 §3.3, eq. 3.12–3.25) and the ch. 6 milling force (eq. 6.5–6.9):
-hydro_dynamics.hermite, hydro_dynamics.milling, the fifth platform trajectory ``surface``."""
+hydro_dynamics.hermite, hydro_dynamics.surface_path, hydro_dynamics.milling, the fifth platform
+trajectory ``surface``."""
 import math
 
 import numpy as np
@@ -7,6 +8,7 @@ import pytest
 from scipy.integrate import quad
 
 from hydro_dynamics import hermite as H
+from hydro_dynamics import surface_path as SP
 from hydro_dynamics.milling import mean_slot_force, milling_force, platform_load
 from hydro_dynamics.parallel import load_platform, platform_trajectory, rotation
 
@@ -142,14 +144,14 @@ def test_tool_angles_round_trip_through_the_platform_rotation():
 
 
 # -- the surface trajectory --------------------------------------------------------------------
-PATH = H.default_path()
+PATH = SP.default_path()
 
 
 def test_surface_trajectory_derivatives_against_finite_differences():
     """Central differences, h = 1e-5 s; truncation h²/6·max|next derivative| plus rounding: q̇ to
     1e-9, q̈ to 1e-8, q⃛ to 1e-6, where the stencil does not cross a knot (q̈, q⃛ jump there: the
     next test)."""
-    for path in (PATH, H.SurfacePath(H.default_surface(), 2.3, feed=0.08, ramp=0.3, z_offset=0.7,
+    for path in (PATH, SP.SurfacePath(SP.default_surface(), 2.3, feed=0.08, ramp=0.3, z_offset=0.7,
                                      tool_length=0.1, start_time=0.2)):
         t = np.linspace(path.start_time - 0.1, path.start_time + path.duration + 0.1, 301)
         h = 1e-5
@@ -169,7 +171,7 @@ def test_surface_trajectory_smoothness_at_the_patch_boundaries():
     by less than 0.05 rad/s² on the default path (module docstring)."""
     knots = PATH.knot_times()
     assert knots.size == 3
-    U = PATH.parameter(H.feed_law(knots, PATH.length, PATH.feed, PATH.ramp)[0][0])
+    U = PATH.parameter(SP.feed_law(knots, PATH.length, PATH.feed, PATH.ramp)[0][0])
     assert np.allclose(U, [1, 2, 3], atol=1e-9)
     eps = 1e-9
     a, b = PATH(knots - eps), PATH(knots + eps)
@@ -182,8 +184,8 @@ def test_surface_trajectory_smoothness_at_the_patch_boundaries():
 def test_surface_trajectory_follows_the_surface_at_the_feed_speed():
     surf = PATH.surface
     t = np.linspace(0, PATH.duration, 201)
-    q, qd, _, _ = H.surface_trajectory(t)
-    s, sd = H.feed_law(t, PATH.length, PATH.feed, PATH.ramp)[0][:2]
+    q, qd, _, _ = SP.surface_trajectory(t)
+    s, sd = SP.feed_law(t, PATH.length, PATH.feed, PATH.ramp)[0][:2]
     U = PATH.parameter(s)
     speed = lambda x: np.linalg.norm(surf.derivative(x, PATH.v_c, 1, 0))      # noqa: E731
     for k in range(0, 201, 20):                                  # arc length by adaptive quadrature
@@ -201,14 +203,14 @@ def test_surface_trajectory_follows_the_surface_at_the_feed_speed():
 
 def test_surface_trajectory_starts_and_ends_at_rest_and_holds():
     for t in (-1.0, 0.0, PATH.duration, PATH.duration + 2.0):
-        _, qd, qdd, qddd = H.surface_trajectory([t])
+        _, qd, qdd, qddd = SP.surface_trajectory([t])
         assert np.allclose(np.r_[qd[0], qdd[0], qddd[0]], 0.0, atol=1e-12), t
-    q0, q1 = H.surface_trajectory([0.0, PATH.duration])[0]
-    assert np.allclose(H.surface_trajectory([-5.0])[0][0], q0)
-    assert np.allclose(H.surface_trajectory([PATH.duration + 5])[0][0], q1)
+    q0, q1 = SP.surface_trajectory([0.0, PATH.duration])[0]
+    assert np.allclose(SP.surface_trajectory([-5.0])[0][0], q0)
+    assert np.allclose(SP.surface_trajectory([PATH.duration + 5])[0][0], q1)
     assert abs(q1[2] + q0[2]) < 1e-9 and abs(q0[2]) > 0.1      # β from the slope: opposite at the two ends
     for tj in (PATH.ramp, PATH.duration - PATH.ramp):            # the ramp joins are C² in time
-        a, b = H.surface_trajectory([tj - 1e-9, tj + 1e-9]), None
+        a, b = SP.surface_trajectory([tj - 1e-9, tj + 1e-9]), None
         for k in range(4):
             assert np.allclose(a[k][0], a[k][1], atol=1e-6), (tj, k)
 
@@ -216,7 +218,7 @@ def test_surface_trajectory_starts_and_ends_at_rest_and_holds():
 def test_surface_trajectory_stays_inside_the_platform_workspace():
     plat = load_platform("platform3")
     t = np.linspace(0, PATH.duration, 400)
-    q = H.surface_trajectory(t)[0]
+    q = SP.surface_trajectory(t)[0]
     zs, xmax = plat.workspace(z_samples=41, directions=36)
     margin = np.interp(q[:, 0], zs, xmax) - np.hypot(q[:, 1], q[:, 2])
     assert margin.min() > 0.05
@@ -229,7 +231,7 @@ def test_surface_trajectory_stays_inside_the_platform_workspace():
 
 def test_surface_is_the_fifth_platform_trajectory_and_t1_is_unchanged():
     t = np.array([0.0, 1.0, 3.3])
-    for k, (a, b) in enumerate(zip(platform_trajectory("surface", t), H.surface_trajectory(t))):
+    for k, (a, b) in enumerate(zip(platform_trajectory("surface", t), SP.surface_trajectory(t))):
         assert np.array_equal(a, b), k
     q = platform_trajectory("T1", t)[0]
     assert np.allclose(q, np.c_[np.full(3, 0.65), np.pi / 15 * np.cos(1.2 * np.pi * t),
@@ -237,9 +239,9 @@ def test_surface_is_the_fifth_platform_trajectory_and_t1_is_unchanged():
     from hydro_control.trajectories import make_reference
 
     class Plant:
-        n_mech, y = 3, np.array([0.7, 0.0, 0.0])
+        n_mech, q0 = 3, np.array([0.7, 0.0, 0.0])
     ref = make_reference(Plant(), "surface")
-    assert np.allclose(ref(2.0), np.vstack([r[0] for r in H.surface_trajectory([2.0])]))
+    assert np.allclose(ref(2.0), np.vstack([r[0] for r in SP.surface_trajectory([2.0])]))
 
 
 # -- ch. 6 milling force -------------------------------------------------------------------------
@@ -287,7 +289,7 @@ def test_milling_load_along_the_surface_path():
     projected normal to the tool axis, ẑ the tool axis R·e_z, ŷ = ẑ × x̂) at the path's feed speed;
     no force before the feed starts; the chunked evaluation on the plant's grid equals the direct
     one; the leg forces are platform_load's (virtual power, above) and the plant call sets them."""
-    from hydro_dynamics.hermite import default_path, feed_law
+    from hydro_dynamics.surface_path import default_path, feed_law
     from hydro_dynamics.milling import MillingLoad
     from hydro_dynamics.parallel import platform_trajectory
     from hydro_sim.plant import load_plant

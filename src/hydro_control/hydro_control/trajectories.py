@@ -6,7 +6,7 @@ q_d, q̇_d, q̈_d, q⃛_d in the model's joint order (docs/topics.md ``reference
   inside the ramp; through the D2 linkage to O(h²)).
 * ``T1`` … ``T4`` — the thesis' platform trajectories (hydro_dynamics.parallel.platform_trajectory).
 * ``surface`` — the platform following a milling path over a bicubic Hermite surface (thesis §3.3,
-  hydro_dynamics.hermite.surface_trajectory).
+  hydro_dynamics.surface_path.surface_trajectory).
 * ``step`` — from the start position to ``target`` at ``start_time`` (seed 002: a 20 mm step).
 * ``sine`` — q0 + amplitude·sin(2π f t) per joint (``amplitude``, ``frequency``: one value or one
   per joint).
@@ -30,11 +30,12 @@ def _per_joint(value, n, name):
     return arr
 
 
-def make_reference(plant, name: str, q0=None, amplitude=0.05, frequency=0.5, target=None,
+def make_reference(model, name: str, q0=None, amplitude=0.05, frequency=0.5, target=None,
                    start_time=0.0):
-    """The reference function of trajectory ``name`` for a plant (its model's joints)."""
-    n = plant.n_mech
-    q0 = np.asarray(plant.y[:n] if q0 is None else q0, dtype=float).copy()
+    """The reference function of trajectory ``name`` for a model (hydro_sim.model.load_model, or a
+    plant: its model) in its joints, from ``q0`` (default the model's start pose ``model.q0``)."""
+    n = model.n_mech
+    q0 = np.asarray(model.q0 if q0 is None else q0, dtype=float).copy()
     if name == "hold":
         rows = np.zeros((4, n))
         rows[0] = q0
@@ -66,7 +67,7 @@ def make_reference(plant, name: str, q0=None, amplitude=0.05, frequency=0.5, tar
         return platform
     if name == "seed000":
         from hydro_dynamics.trajectory import drive_trajectory
-        robot = getattr(plant, "robot", None)
+        robot = getattr(model, "robot", None)
         if robot is None or "seed000" not in robot.description.get("drives", {}):
             raise ValueError("trajectory 'seed000' needs a robot with drives.seed000 (hdhsm7)")
         h = 1e-6

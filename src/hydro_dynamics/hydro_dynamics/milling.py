@@ -40,6 +40,7 @@ import math
 import numpy as np
 
 from .parallel import Platform3, rotation
+from .surface_path import default_path, feed_law
 
 E_Z = np.array([0.0, 0.0, 1.0])
 E_Y = np.array([0.0, 1.0, 0.0])
@@ -112,7 +113,6 @@ class MillingLoad:
 
     def __init__(self, platform: Platform3, path=None, axial_depth: float = 1.0e-3, spindle_rpm: float = 6000.0,
                  tool_point=(0.0, 0.0, 0.0), **cutting):
-        from .hermite import default_path
         self.platform = platform
         self.path = default_path() if path is None else path
         self.axial_depth, self.spindle_rpm = float(axial_depth), float(spindle_rpm)
@@ -125,7 +125,6 @@ class MillingLoad:
         """(F_c in the cutting frame, feed tangent in the world) at t — the part that depends on time
         only, evaluated vectorised on the grid t_k = k·dt in chunks when ``dt`` is set (the plant
         call), else directly."""
-        from .hermite import feed_law
         path = self.path
         dt = getattr(self, "dt", None)
         if dt is None:

@@ -25,6 +25,7 @@ from hydro_common.paths import read_description
 from hydro_common.schema import validate
 
 from .spatial import cross, rot_x, rot_y
+from .surface_path import surface_trajectory
 from .urdf_gen import link_inertia
 
 E_Z = np.array([0.0, 0.0, 1.0])
@@ -328,7 +329,6 @@ def platform_trajectory(name: str, t):
     β = (π/18)sin(0.4πt); T4 z = 650 + 5t mm, α = (π/16)cos(1.2πt), β = (π/16)sin(1.2πt)."""
     t = np.atleast_1d(np.asarray(t, dtype=float))
     if name == "surface":       # the fifth: a milling path over a Hermite surface (thesis §3.3)
-        from .hermite import surface_trajectory
         return surface_trajectory(t)
     out = [np.zeros((t.size, 3)) for _ in range(4)]
     spec = {"T1": (0.650, 0.0, np.pi / 15, 1.2 * np.pi, np.pi / 15, 1.2 * np.pi),
