@@ -133,10 +133,10 @@ def main() -> int:
     from sensor_msgs.msg import JointState
 
     from hydro_common.node import make_executor
-    from hydro_sim.plant import load_plant
+    from hydro_sim.model import load_model
 
-    model = load_plant("pbvs_arm5")
-    lo, hi = model.model.lowerPositionLimit, model.model.upperPositionLimit
+    model = load_model("pbvs_arm5")
+    lo, hi = model.robot.model.lowerPositionLimit, model.robot.model.upperPositionLimit
     domain = 1 + (os.getpid() * 23) % 100
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
     context = rclpy.Context()

@@ -238,7 +238,7 @@ def test_every_joint_stays_inside_its_limits_at_full_opening(robot, seconds):
     from hydro_sim.actuator import MOTOR
     from hydro_sim.plant import load_plant
     plant = load_plant(robot)
-    lo, hi = plant.model.lowerPositionLimit.copy(), plant.model.upperPositionLimit.copy()
+    lo, hi = plant.robot.model.lowerPositionLimit.copy(), plant.robot.model.upperPositionLimit.copy()
     n = plant.n_mech
     motors = [plant.robot.joint_names.index(a.joint) for a, p in zip(plant.robot.actuators, plant.hyd.params)
               if p.kind == MOTOR]

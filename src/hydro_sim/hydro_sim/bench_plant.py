@@ -6,14 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from hydro_common.descriptions import Bench
-from hydro_common.errors import ModelError
-from hydro_common.schema import validate
-
 from . import kernels as K
 from .actuator import chamber_volumes, content_for_pressure, port_flows
-from .hydraulics import HydraulicSystem
 from .integrator import HydraulicPlant
+from .model import BenchModel
 
 
 class ActuatorBench(HydraulicPlant):
@@ -31,38 +27,22 @@ class ActuatorBench(HydraulicPlant):
     * a port held at a pressure is an actuator key, ``ports: {a: {pressure: …}}`` (hydraulics.py).
     """
 
-    def __init__(self, desc: dict, dt: float = 1e-3, x0: float | None = None):
-        name = desc.get("name", "bench") if isinstance(desc, dict) else "bench"
-        model = validate(Bench, desc, name)
-        self.description = desc
-        bench = model.bench
-        where = f"{name}.bench"
-        acts = model.hydraulics.actuators
-        if len(acts) != 1:
-            raise ModelError(f"{name}.hydraulics.actuators: a bench has exactly one actuator, got {len(acts)}")
-        hyd = HydraulicSystem(model.hydraulics, list(acts), f"{name}.hydraulics")
-        super().__init__(hyd, 1, dt)
-        self.joint_names = list(acts)
-        self.mass = bench.mass
-        self.damping = bench.damping
-        self.spring = bench.spring
-        self.spring_zero = bench.spring_zero
-        self.external_force = bench.load_force      # constant, opposing extension
-        v0 = bench.initial_velocity
-        spool = bench.initial_spool
-        pressures = bench.initial_pressures
-        if pressures is not None and hyd.specs[0].initial_pressures is not None:
-            raise ModelError(f"{where}.initial_pressures: the actuator gives initial_pressures too; give them once")
-        profile = None if bench.motion is None else np.asarray(bench.motion.velocity, dtype=float)
-        if profile is not None and np.any(np.diff(profile[:, 0]) <= 0):
-            raise ModelError(f"{where}.motion.velocity: need [[t, v], …] with increasing t")
-        self.profile = profile
-        self._initial = (v0, spool, pressures)
-        if profile is not None:
+    def __init__(self, desc, dt: float | None = None, x0: float | None = None):
+        model = desc if isinstance(desc, BenchModel) else BenchModel(desc, dt=dt or 1e-3)
+        super().__init__(model, dt)
+        # the plant's own copies: an experiment may change the load while it runs (external_force)
+        self.mass = model.mass
+        self.damping = model.damping
+        self.spring = model.spring
+        self.spring_zero = model.spring_zero
+        self.external_force = model.external_force      # constant, opposing extension
+        self.profile = model.profile
+        self._initial = (model.initial_velocity, model.initial_spool, model.initial_pressures)
+        if self.profile is not None:
             self._stops[:] = False              # a velocity source is not stopped by the stops
             self._stop_idx = np.flatnonzero(self._stops)
             self._any_stops = False
-        self.reset(bench.initial_position if x0 is None else x0, v0)
+        self.reset(float(model.q0[0]) if x0 is None else x0, model.initial_velocity)
 
     def prescribed_velocity(self, t):
         """(v, dv/dt) of the velocity source at time t (piecewise linear, held at the ends)."""

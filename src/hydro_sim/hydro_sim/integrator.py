@@ -32,7 +32,7 @@ from hydro_common.errors import ModelError
 
 from . import kernels as K
 from .actuator import MOTOR, chamber_pressure, hydraulic_stiffness
-from .hydraulics import HydraulicSystem
+from .model import Model
 from .plant_kernels import limits_touched, rk4_finish, rk4_stage, stops_touched, supply_rhs
 
 # largest ω·h (oscillatory modes) and λ·h (real poles) per RK4 sub-step; RK4's stability limits
@@ -73,13 +73,23 @@ class PowerBalance(NamedTuple):
 
 
 class HydraulicPlant:
-    """State handling, supply and RK4 shared by the plants; subclasses give the mechanics."""
+    """State handling, supply and RK4 shared by the plants; subclasses give the mechanics.
 
-    def __init__(self, hydraulics: HydraulicSystem, n_mech: int, dt: float):
+    A plant is its read-only ``model`` (hydro_sim.model: description, hydraulics records, kinematics)
+    plus what it owns: the state ``y``, the valve command, the time, the contact impulses and the
+    scratch arrays its integration writes. ``dt``: the period of :meth:`step` (default the model's)."""
+
+    def __init__(self, model: Model, dt: float | None = None):
+        dt = model.dt if dt is None else dt
         if not dt > 0:
             raise ModelError(f"plant time step must be positive, got {dt}")
+        hydraulics = model.hyd
+        n_mech = model.n_mech
+        self.model = model
+        self.description = model.description
+        self.joint_names = list(model.joint_names)
         self.hyd = hydraulics
-        self.n_act = len(hydraulics.specs)
+        self.n_act = model.n_act
         self.n_mech = n_mech
         self.dt = float(dt)
         self.t = 0.0
@@ -167,11 +177,14 @@ class HydraulicPlant:
                             self._x.copy(), self._xd.copy(), self._x + self.hyd.params.retracted_length)
 
     def actuator_lengths(self, q, qd):
-        """(length, velocity) of every actuator at (q, q̇) — the ``length``/``velocity`` rows the plant
-        publishes (cylinder length pin to pin, motor angle), from the same transmission or leg model.
-        Controllers use it to map a joint reference into actuator space."""
-        self._actuator_motion(np.asarray(q, dtype=float), np.asarray(qd, dtype=float))
-        return self._x + self.hyd.params.retracted_length, self._xd.copy()
+        """(length, velocity) of every actuator at (q, q̇): its model's (:meth:`Model.actuator_lengths`;
+        the plant's state and scratch are not touched)."""
+        return self.model.actuator_lengths(q, qd)
+
+    @property
+    def q0(self):
+        """The default initial pose of the plant's model (what a reference without a start holds)."""
+        return self.model.q0
 
     def power(self) -> "PowerBalance":
         """The actuators' power bookkeeping at the current state (kernels.bank_power)."""

@@ -8,6 +8,8 @@ from typing import Callable
 
 import numpy as np
 
+from .actuator import CYLINDER
+
 
 def box_limits(names, lower, upper) -> Callable:
     """limits(q) for per-joint bounds (infinite bounds ignored)."""
@@ -47,7 +49,6 @@ def plant_limits(plant) -> Callable | None:
         return legs
     params = getattr(getattr(plant, "hyd", None), "params", None)
     if params is not None and len(params) == len(names):
-        from .actuator import CYLINDER
         cyl = [p.kind == CYLINDER for p in params]
         return box_limits(names, [0.0 if c else -math.inf for c in cyl],
                           [float(p.stroke) if c else math.inf for p, c in zip(params, cyl)])

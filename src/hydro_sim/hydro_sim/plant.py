@@ -7,60 +7,51 @@
 * :class:`PlatformPlant` — the 3-DOF parallel platform (forward dynamics of thesis eq. 2.47–2.52).
 * :class:`ActuatorBench` — one cylinder or motor on a test bench (seed 002's servo cylinder: mass,
   damper c, load spring K, force measured through the spring) with boundary components for
+  component tests: a velocity source, ports held at a pressure, any initial spool and pressures.
 
-State, RK4 integration and end stops: :mod:`hydro_sim.integrator`; the plants:
+A plant is a read-only model (:mod:`hydro_sim.model`: description, hydraulics records, kinematics —
+what a controller gets) plus its state and integrator. State, RK4 integration and end stops:
+:mod:`hydro_sim.integrator`; the plants:
 :mod:`hydro_sim.serial_plant`, :mod:`hydro_sim.platform_plant`, :mod:`hydro_sim.bench_plant`; their
 compiled helpers: :mod:`hydro_sim.plant_kernels`, :mod:`hydro_sim.platform_kernels`,
 :mod:`hydro_sim.transmission`.
 """
 from __future__ import annotations
 
-import copy
-
 import numpy as np
 
 from hydro_common.errors import ModelError
-from hydro_common.paths import read_description
-from hydro_dynamics.parallel import Platform3
-from hydro_dynamics.robot import Robot
 
 from .bench_plant import ActuatorBench
 from .integrator import HydraulicPlant, PlantOutputs, PowerBalance
+from .model import BenchModel, Model, PlatformModel, SerialModel, load_model, variant_description
 from .platform_plant import PlatformPlant
 from .serial_plant import SerialPlant
 from .transmission import transmission
 
 __all__ = ["ActuatorBench", "HydraulicPlant", "PlantOutputs", "PlatformPlant", "PowerBalance", "SerialPlant",
-           "load_plant", "transmission", "variant_description"]
+           "load_model", "load_plant", "make_plant", "transmission", "variant_description"]
 
 
-def variant_description(name: str, change, new_name: str | None = None) -> tuple:
-    """(path, description) of a config/robots description with ``change(actuator_name, spec)``
-    applied to a deep copy of every actuator's hydraulics spec — a plant variant for an experiment
-    (other valves, friction the controller does not know, …) without editing the YAML."""
-    path, desc = read_description(name)
-    desc = copy.deepcopy(desc)
-    actuators = desc.get("hydraulics", {}).get("actuators", {})
-    for act in list(actuators):
-        actuators[act] = copy.deepcopy(actuators[act])   # YAML anchors share one spec between actuators
-        change(act, actuators[act])
-    if new_name:
-        desc["name"] = new_name
-    return path, desc
+def make_plant(model: Model, dt: float | None = None, initial=None) -> HydraulicPlant:
+    """The plant of a model (hydro_sim.model.load_model): its kind's plant class with the model,
+    state and integrator; ``dt`` the step (default the model's), ``initial`` the start pose (default
+    the model's ``q0``)."""
+    q0 = None if initial is None or len(initial) == 0 else initial
+    if isinstance(model, PlatformModel):
+        return PlatformPlant(model, dt=dt, q0=q0)
+    if isinstance(model, BenchModel):
+        return ActuatorBench(model, dt=dt, x0=None if q0 is None else float(q0[0]))
+    if isinstance(model, SerialModel):
+        q0 = None if q0 is None else np.asarray(q0, dtype=float)
+        if q0 is not None and q0.shape != (model.n_mech,):
+            raise ModelError(f"initial position needs {model.n_mech} values for {model.name}, got {len(q0)}")
+        return SerialPlant(model, dt=dt, q0=q0)
+    raise TypeError(f"make_plant needs a hydro_sim.model.Model, got {type(model).__name__}")
 
 
-def load_plant(name, dt: float = 1e-3, initial=None):
+def load_plant(name, dt: float = 1e-3, initial=None) -> HydraulicPlant:
     """The plant for a config/robots YAML (a name or path, or a (path, description) pair such as
-    :func:`variant_description` returns): serial robot, parallel platform or actuator bench."""
-    path, desc = name if isinstance(name, tuple) else read_description(name)
-    kind = desc.get("type", "serial")
-    if kind == "parallel_platform":
-        q0 = (0.65, 0.0, 0.0) if initial is None or len(initial) == 0 else initial
-        return PlatformPlant(Platform3(desc, desc.get("name", path.stem)), dt=dt, q0=q0)
-    if kind == "actuator_bench":
-        return ActuatorBench(desc, dt=dt, x0=None if initial is None or len(initial) == 0 else float(initial[0]))
-    robot = Robot(desc, path.parent)
-    q0 = None if initial is None or len(initial) == 0 else np.asarray(initial, dtype=float)
-    if q0 is not None and q0.shape != (robot.nq,):
-        raise ModelError(f"initial position needs {robot.nq} values for {robot.name}, got {len(q0)}")
-    return SerialPlant(robot, dt=dt, q0=q0)
+    :func:`variant_description` returns): serial robot, parallel platform or actuator bench — the
+    plant of :func:`hydro_sim.model.load_model` (``initial``: its start pose and its model's q0)."""
+    return make_plant(load_model(name, dt=dt, initial=initial))

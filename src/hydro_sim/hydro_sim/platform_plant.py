@@ -10,8 +10,8 @@ from hydro_dynamics.parallel import PlatformError
 
 from . import platform_kernels
 from .actuator import content_for_pressure
-from .hydraulics import HydraulicSystem
 from .integrator import HydraulicPlant
+from .model import PlatformModel
 
 
 class PlatformPlant(HydraulicPlant):
@@ -21,28 +21,30 @@ class PlatformPlant(HydraulicPlant):
     hydro_dynamics.parallel_kernels, the compiled twin of Platform3); ``fast=False`` runs the numpy
     reference Platform3 instead (tests/test_platform_fast.py keeps the two equal to round-off)."""
 
-    def __init__(self, platform, dt: float = 1e-3, q0=(0.65, 0.0, 0.0), payload=None, fast: bool = True):
-        names = ["leg1", "leg2", "leg3"]
-        hyd = HydraulicSystem(platform.description.get("hydraulics"), names, f"{platform.name}.hydraulics")
-        super().__init__(hyd, 3, dt)
-        self.platform = platform
-        self.payload = payload
-        self.retracted = hyd.params.retracted_length.copy()
+    def __init__(self, platform, dt: float | None = None, q0=None, payload=None, fast: bool = True):
+        """``platform``: a :class:`~hydro_sim.model.PlatformModel` (its payload and ``fast``), or a
+        Platform3 with ``payload`` and ``fast``; it starts at ``q0`` (default the model's)."""
+        model = (platform if isinstance(platform, PlatformModel)
+                 else PlatformModel(platform, dt=dt or 1e-3, payload=payload, fast=fast))
+        super().__init__(model, dt)
+        self.platform = model.platform
+        self.payload = model.payload
+        self.retracted = model.retracted.copy()
         #: an external load on the platform as equivalent axial leg forces (N; f·l̇ = F·v, e.g.
         #: hydro_dynamics.milling.platform_load), held over each step, added to the actuator forces
         #: in the forward dynamics; zero unless a disturbance sets it (experiments, plant_node)
         self.external_leg_force = np.zeros(3)
         self._pk_total = np.zeros(3)
-        self.fast = bool(fast)
+        self.fast = model.fast
         if self.fast:
-            self._pk = parallel_kernels.pack(platform, payload)
+            self._pk = model.pk
             self._pk_work = np.zeros((parallel_kernels.work_rows(len(self._pk.bodies)), 3))
             self._pk_jinv = np.zeros((3, 3))
             self._pk_leg_rates = parallel_kernels.leg_rates_work
             self._pk_inverse_jacobian = parallel_kernels.inverse_jacobian
             self._platform_rhs = platform_kernels.platform_rhs
             self._platform_substeps = platform_kernels.platform_substeps
-        self.reset(q0)
+        self.reset(model.q0 if q0 is None else q0)
 
     def _legs(self, q, qd):
         if self.fast:
@@ -137,8 +139,6 @@ class PlatformPlant(HydraulicPlant):
         # mass_matrix maps q̈ → leg forces and l̈ ≈ J⁻¹ q̈, so the leg-space inertia is M·J
         m_leg = self.platform.mass_matrix(q0, self.payload) @ np.linalg.inv(jinv)
         self._choose_substeps(0.5 * (m_leg + m_leg.T), np.ones(3))
-
-    joint_names = ["z", "alpha", "beta"]
 
     def _actuator_motion(self, q, qd):
         self._legs(q, qd)

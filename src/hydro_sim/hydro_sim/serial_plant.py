@@ -11,29 +11,30 @@ from .actuator import content_for_pressure
 from .hydraulics import HydraulicSystem
 from .integrator import HydraulicPlant
 from .plant_kernels import serial_hydraulics
-from .transmission import transmission, transmission_table
+from .model import SerialModel
+from .transmission import transmission
 
 
 class SerialPlant(HydraulicPlant):
-    """A serial hydraulic robot: ``SerialPlant(robot)`` uses ``robot.description['hydraulics']``."""
+    """A serial hydraulic robot: ``SerialPlant(model)`` of a :class:`~hydro_sim.model.SerialModel`, or
+    ``SerialPlant(robot)`` with ``robot.description['hydraulics']`` (or ``hydraulics``); it starts at
+    ``q0`` (default the model's)."""
 
-    def __init__(self, robot, hydraulics: HydraulicSystem | None = None, dt: float = 1e-3, q0=None):
-        names = [a.name for a in robot.actuators]
-        hyd = hydraulics or HydraulicSystem(robot.description.get("hydraulics"), names,
-                                            f"{robot.name}.hydraulics")
-        super().__init__(hyd, robot.nq, dt)
-        self.robot = robot
-        self.model, self.data = robot.model, robot.model.createData()
-        self.T = transmission_table(robot, hyd)
-        self.set_joint_limits(self.model.lowerPositionLimit, self.model.upperPositionLimit)
-        self.reset(np.zeros(robot.nq) if q0 is None else q0)
+    def __init__(self, robot, hydraulics: HydraulicSystem | None = None, dt: float | None = None, q0=None):
+        model = robot if isinstance(robot, SerialModel) else SerialModel(robot, hydraulics, dt=dt or 1e-3)
+        super().__init__(model, dt)
+        self.robot = robot = model.robot
+        self.T = model.T
+        self._pin, self._data = robot.model, robot.model.createData()    # the plant's own Pinocchio Data
+        self.set_joint_limits(robot.model.lowerPositionLimit, robot.model.upperPositionLimit)
+        self.reset(model.q0 if q0 is None else q0)
 
     def _rhs(self, y, dy):
         n = self.n_mech
         serial_hydraulics(y, dy, n, self.T, self.cmd, self.hyd.fluid_array, self.hyd.P, self.pump, self.sp,
                           self.hyd.supply.pressure, self._x, self._xd, self._ratio, self._force,
                           self._hyd_force, self._tau)
-        dy[n:2 * n] = pin.aba(self.model, self.data, y[:n], y[n:2 * n], self._tau)
+        dy[n:2 * n] = pin.aba(self._pin, self._data, y[:n], y[n:2 * n], self._tau)
 
     def reset(self, q0, qd0=None):
         """Start at rest (or at qd0) with chamber pressures holding gravity and the valves neutral."""
@@ -51,10 +52,6 @@ class SerialPlant(HydraulicPlant):
         _, _, S, _ = self._split(self.y)
         S[:] = self.hyd.initial_states(self._x, effort, p_s)
         self._choose_substeps(self.robot.mass_matrix(q0), self._ratio)
-
-    @property
-    def joint_names(self):
-        return self.robot.joint_names
 
     def _actuator_motion(self, q, qd):
         transmission(q, qd, self.T, self._x, self._xd, self._ratio)
