@@ -11,9 +11,11 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
+from rosgraph_msgs.msg import Clock
 
 from .messages import import_type
 
@@ -65,7 +67,6 @@ def cmd_record(args) -> int:
         print("error: give topics or -a", file=sys.stderr)
         return 2
     storage = StoragePlugin.SQLITE3 if args.storage == "sqlite3" else StoragePlugin.MCAP
-    from rclpy.signals import SignalHandlerOptions
     # Ctrl-C and SIGTERM end the recording, then what has already arrived is still written (rclpy's
     # own handler would shut the context down at once and lose the messages still queued: the
     # last 0.1 s of a 1 kHz topic once, in CI); a second Ctrl-C stops at once
@@ -185,7 +186,6 @@ def cmd_play(args) -> int:
     pubs = {c.id: node.create_publisher(import_type(c.msgtype), c.topic, playback_qos(c)) for c in conns}
     clock_pub = None
     if args.clock:
-        from rosgraph_msgs.msg import Clock
         clock_pub = node.create_publisher(Clock, "/clock", 10)
     end = time.monotonic() + args.wait_matching
     while time.monotonic() < end and not all(p.get_subscription_count() for p in pubs.values()):
@@ -205,7 +205,6 @@ def cmd_play(args) -> int:
                 while (wait := due - time.monotonic()) > 0:
                     rclpy.spin_once(node, timeout_sec=min(wait, 0.05))
                 if clock_pub is not None:
-                    from rosgraph_msgs.msg import Clock
                     c = Clock()
                     c.clock.sec, c.clock.nanosec = divmod(stamp, 1_000_000_000)
                     clock_pub.publish(c)

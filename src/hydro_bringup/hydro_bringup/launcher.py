@@ -17,6 +17,7 @@ from typing import Any
 
 import yaml
 
+from hydro_common.paths import config_directory
 from hydro_common.schema import Number, Schema, field, validate
 
 from .run import find_executable
@@ -55,7 +56,6 @@ def load_scenario(path) -> dict:
     :class:`Scenario` (ScenarioError names the file and key); ``name`` and ``path`` filled in."""
     path = Path(path)
     if not path.is_file():
-        from hydro_common.paths import config_directory
         candidate = config_directory("hydro_bringup") / "scenarios" / f"{path.stem}.yaml"
         if not candidate.is_file():
             raise ScenarioError(f"scenario {path} not found")
@@ -87,7 +87,6 @@ def terminate_cleanly() -> None:
     """SIGTERM (``timeout``, a CI runner) raises SystemExit in the main thread, so the ``finally``
     blocks that stop the node processes run: they are in their own sessions and would otherwise be
     left running. A no-op outside the main thread."""
-    import threading
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
 
@@ -163,7 +162,7 @@ def _wait_for_nodes(watcher, nodes, namespace, procs, timeout=60.0, cancelled=la
     """Block until every scenario node is in the graph with an endpoint of its own (a publisher or a
     subscription besides /rosout and /parameter_events: it has got through its constructor), or
     its process has exited, or ``cancelled()``; returns the nodes still missing then."""
-    import rclpy
+    import rclpy  # deferred: ROS only to run (Scenario loads without)
     builtin = {"/rosout", "/parameter_events"}
     missing = {_node_path(n, namespace) for n in nodes}
     end = time.monotonic() + timeout
@@ -187,9 +186,9 @@ def _wait_for_nodes(watcher, nodes, namespace, procs, timeout=60.0, cancelled=la
 
 def _resume(watcher, fqn: str, timeout: float = 30.0) -> str | None:
     """Set ``paused`` false on a plant node; None, or why it failed."""
-    import rclpy
-    from rclpy.parameter import Parameter
-    from rclpy.parameter_client import AsyncParameterClient
+    import rclpy  # deferred: ROS only to run (Scenario loads without)
+    from rclpy.parameter import Parameter  # deferred: ROS only to run (Scenario loads without)
+    from rclpy.parameter_client import AsyncParameterClient  # deferred: ROS only to run (Scenario loads without)
     client = AsyncParameterClient(watcher, fqn)       # (its service clients go with the watcher)
     if not client.wait_for_services(timeout_sec=timeout):
         return f"{fqn}: no parameter service within {timeout:g} s"
@@ -210,9 +209,9 @@ def _private_domain():
 def launch(scenario: dict, duration: float | None = None, record: str | None = None, domain_id=None,
            log_dir=None, echo=True, progress=None) -> int:
     """Run a scenario; returns 0 on a normal stop, the exit code of a required node that died."""
-    import rclpy
-    from rclpy.node import Node
-    from rosgraph_msgs.msg import Clock
+    import rclpy  # deferred: ROS only to run (Scenario loads without)
+    from rclpy.node import Node  # deferred: ROS only to run (Scenario loads without)
+    from rosgraph_msgs.msg import Clock  # deferred: ROS only to run (Scenario loads without)
 
     name = scenario["name"]
     duration = float(duration if duration is not None else scenario.get("duration", 0.0) or 0.0)
@@ -232,7 +231,7 @@ def launch(scenario: dict, duration: float | None = None, record: str | None = N
     stopping = []
     old_int = signal.signal(signal.SIGINT, lambda *a: stopping.append("Ctrl-C"))
     old_term = signal.signal(signal.SIGTERM, lambda *a: stopping.append("SIGTERM"))
-    from rclpy.signals import SignalHandlerOptions
+    from rclpy.signals import SignalHandlerOptions  # deferred: ROS only to run (Scenario loads without)
     # rclpy's own handlers would replace the two above and shut the context down under the watcher
     # (a SIGTERM, e.g. from `timeout`, ended in an ExternalShutdownException traceback)
     rclpy.init(domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)

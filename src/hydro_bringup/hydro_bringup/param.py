@@ -7,7 +7,10 @@ from __future__ import annotations
 
 import sys
 
+import rclpy
 import yaml
+from rclpy.parameter import Parameter, parameter_value_to_python
+from rclpy.parameter_client import AsyncParameterClient
 
 _NAMES = {1: "boolean", 2: "integer", 3: "double", 4: "string", 5: "byte array", 6: "boolean array",
           7: "integer array", 8: "double array", 9: "string array"}
@@ -15,12 +18,10 @@ _NAMES = {1: "boolean", 2: "integer", 3: "double", 4: "string", 5: "byte array",
 
 def _value(pv):
     """The Python value of an rcl_interfaces/ParameterValue."""
-    from rclpy.parameter import parameter_value_to_python
     return parameter_value_to_python(pv)
 
 
 def _wait(node, future, timeout):
-    import rclpy
     rclpy.spin_until_future_complete(node, future, timeout_sec=timeout)
     if not future.done():
         raise TimeoutError("the node did not answer within the timeout")
@@ -28,10 +29,6 @@ def _wait(node, future, timeout):
 
 
 def cmd_param(args) -> int:
-    import rclpy
-    from rclpy.parameter import Parameter
-    from rclpy.parameter_client import AsyncParameterClient
-
     rclpy.init()
     node = rclpy.create_node("hydro_param", start_parameter_services=False)
     target = args.node if args.node.startswith("/") else f"/{args.node}"

@@ -12,6 +12,8 @@ import numpy as np
 import yaml
 
 from hydro_common.layout import VISION_TARGET
+from hydro_dynamics.eye_in_hand import load_vision_config
+from hydro_studies.pbvs_runs import Vision, start_pose
 
 from .transport import by_step, record_lockstep
 
@@ -34,12 +36,9 @@ def run_pbvs_dds(motion: str = "static", duration: float = 8.0, dt: float = 1e-3
                  overrides: dict | None = None) -> dict:
     """The four processes for ``duration`` s; returns the arrays of run_closed_loop's log (the
     gripper and goal from the same models)."""
-    from hydro_studies.pbvs_runs import Vision, start_pose
-
     work = Path(log_dir) if log_dir else Path(tempfile.mkdtemp(prefix="hydro-pbvs-"))
     work.mkdir(parents=True, exist_ok=True)
     if overrides:          # a variant of the vision config, written where the nodes can read it
-        from hydro_dynamics.eye_in_hand import load_vision_config
         variant = load_vision_config(config, overrides).model_dump()
         config = str(work / "vision.yaml")
         Path(config).write_text(yaml.safe_dump(variant, sort_keys=False))

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from hydro_common.layout import HYDRAULICS
+from hydro_common.plotting import pyplot
 
 from .timeline import read_run
 
@@ -80,7 +81,6 @@ def plot_signals(run, chosen, png: Path) -> Path:
     missing = [c for c in chosen if c not in sig]
     if missing:
         raise ValueError(f"the bag has no {missing[0]!r} (it has {', '.join(sig)})")
-    from hydro_common.plotting import pyplot
     plt = pyplot()
     fig, axes = plt.subplots(len(chosen), 1, figsize=(9, 2.6 * len(chosen) + 0.6), sharex=True, squeeze=False)
     for ax, name in zip(axes[:, 0], chosen):
@@ -135,7 +135,6 @@ def report(bag: Path, out: Path, chosen=None, csv: Path | None = None) -> str:
             rows.append(f"| {i + 1} | {p_a[:, i].max() / 1e5:.1f} | {p_b[:, i].max() / 1e5:.1f} | "
                         f"{min(p_a[:, i].min(), p_b[:, i].min()) / 1e5:.2f} | {np.abs(spool[:, i]).max():.3f} |")
     out.mkdir(parents=True, exist_ok=True)
-    from hydro_common.plotting import pyplot
     plt = pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
     for j, name in enumerate(names):

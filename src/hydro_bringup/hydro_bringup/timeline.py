@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
 
 from hydro_common.errors import ModelError
 from hydro_common.layout import HYDRAULICS, REFERENCE, VALVE_COMMAND, LayoutError
@@ -101,9 +103,6 @@ def read_run(path) -> BagRun:
     """Read a bag recorded by ``hydro launch --record`` or ``hydro bag record`` (MCAP or sqlite3;
     any namespace): the one reader of ``hydro view`` and ``hydro report``. Messages the layouts
     reject are skipped (the plant rejects them too)."""
-    from rosbags.highlevel import AnyReader
-    from rosbags.typesys import Stores, get_typestore
-
     path = Path(path)
     if not path.exists():
         raise ModelError(f"{path}: no such bag")

@@ -20,9 +20,18 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
 from hydro_common.layout import HYDRAULICS, REFERENCE, VALVE_COMMAND
+from hydro_common.node import make_executor
+from hydro_control.registry import controller_class
 from hydro_control.runner import RunLog, RunSpec
+from hydro_sim.mismatch import as_text, parse
+from hydro_sim.plant import load_plant
 
 from .launcher import Process, node_command, terminate_cleanly
 
@@ -70,7 +79,6 @@ def scenario_nodes(spec: RunSpec, directory: Path, needs_feedforward: bool, time
     plant = {"robot": robot, "rate": rate, "mode": "lockstep", "max_steps": int(spec.steps),
              "lockstep_timeout": float(timeout), "disturbance": spec.disturbance or ""}
     if spec.mismatch:                  # the machine only: the other nodes load the nominal model
-        from hydro_sim.mismatch import as_text, parse
         plant["mismatch"] = as_text(parse(spec.mismatch))
     if spec.sensors and spec.sensors != "ideal":
         plant["sensors"], plant["seed"] = spec.sensors, int(spec.seed)
@@ -99,11 +107,6 @@ def run_dds(spec: RunSpec, plant=None, model=None, log_dir=None, timeout: float 
     command prefix per node name that runs it elsewhere — ``{"plant": ["ip", "netns", "exec", "A"]}``
     (tests/test_two_hosts.py: plant and controller side in two network namespaces), or an ``ssh``
     command line; the prefix must keep the node's process id (exec) so that stopping it works."""
-    from sensor_msgs.msg import JointState
-
-    from hydro_control.registry import controller_class
-    from hydro_sim.plant import load_plant
-
     model = model if model is not None else load_plant(spec.robot, spec.dt)
     n_act, nq = len(model.hyd.specs), model.n_mech
     needs_ff = controller_class(spec.controller).needs_feedforward
@@ -154,14 +157,6 @@ def record_lockstep(nodes: list[dict], steps: int, work: Path, n_act: int, nq: i
     TransportError naming what is missing), plus one dict per ``extra`` stream
     (name, topic, read(msg) → (step, value)[, message type]), transient-local like the computed streams. The node
     processes are always stopped; SIGTERM stops them too."""
-    import rclpy
-    from rclpy.node import Node
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray
-
-    from hydro_common.node import make_executor
-
     domain = private_domain()
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
     got = {"states": {}, "joints": {}, "commands": {}, "refs": {}, **{name: {} for name, *_ in extra}}

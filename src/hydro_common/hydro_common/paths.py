@@ -8,6 +8,11 @@ from pathlib import Path
 
 import yaml
 
+try:
+    from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+except ImportError:                # no ROS installed: this interpreter's prefix and the source tree only
+    get_package_share_directory = None
+
 from .descriptions import validate_description
 from .errors import ModelError
 
@@ -17,14 +22,11 @@ CONFIG_PACKAGE = "hydro_common"
 
 def share_directory(package: str = CONFIG_PACKAGE) -> Path | None:
     """share/<package> from the ament index (AMENT_PREFIX_PATH), else from this interpreter's prefix."""
-    try:
-        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+    if get_package_share_directory is not None:
         try:
             return Path(get_package_share_directory(package))
         except (PackageNotFoundError, OSError):   # OSError: AMENT_PREFIX_PATH unset
             pass
-    except ImportError:
-        pass
     candidate = Path(sys.prefix) / "share" / package
     return candidate if (candidate / "package.xml").is_file() else None
 

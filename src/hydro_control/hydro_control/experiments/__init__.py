@@ -8,8 +8,12 @@ markdown table with the seed's numbers beside ours and PNG plots, and returns th
 from __future__ import annotations
 
 import importlib
+import pathlib
 import pkgutil
 import sys
+import time
+
+import numpy as np
 
 
 def available(package: str = __name__, path=None) -> dict:
@@ -26,7 +30,6 @@ def available(package: str = __name__, path=None) -> dict:
 def progress(i: int, n: int, label: str, started: float | None = None) -> None:
     """Progress on stderr: run i of n, ``label`` the run, the ETA from ``started`` (perf_counter) —
     a bar on a terminal, one line per run otherwise (a log, CI)."""
-    import time
     eta = ""
     if started is not None and i > 0:
         left = (time.perf_counter() - started) / i * (n - i)
@@ -44,9 +47,7 @@ def progress(i: int, n: int, label: str, started: float | None = None) -> None:
 def write_series(path, log: dict) -> None:
     """A run's time series (the arrays of a hydro_control.runner.RunLog, or any dict of arrays with
     a ``t``) as CSV beside an experiment's metrics.json: t, then <name>_<column> per array."""
-    import pathlib
 
-    import numpy as np
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     t = np.asarray(log["t"], dtype=float)
