@@ -8,8 +8,8 @@ experiments.
 
 Checked against the tree, independently of the README:
 - every ament package in src/ (a directory with a package.xml) has its entry;
-- every console script of a package (parsed from its setup.py) and every ``*_node.py`` module is
-  named in that package's entry;
+- every console script of a package (parsed from its setup.py) and every ``*_node.py`` module with
+  a ``main`` is named in that package's entry;
 - every experiment ``hydro experiment`` lists (the ``available()`` registry of each package's
   ``experiments`` subpackage) is named in the entry of the package that holds it;
 - every folder in config/ has its entry;
@@ -83,7 +83,14 @@ def console_scripts(package: str) -> set[str]:
 
 
 def node_modules(package: str) -> set[str]:
-    return {p.stem for p in (REPO / "src" / package / package).glob("*_node.py")}
+    """``*_node.py`` modules with a top-level ``main`` (a node's entry point; a library module
+    named so, such as an rclpy binding, is not a node)."""
+    found = set()
+    for path in (REPO / "src" / package / package).glob("*_node.py"):
+        tree = ast.parse(path.read_text())
+        if any(isinstance(f, ast.FunctionDef) and f.name == "main" for f in tree.body):
+            found.add(path.stem)
+    return found
 
 
 def experiments(package: str) -> set[str]:
