@@ -22,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import optimize, signal
 
 from .base import Measurement
 from .pid import PIDController
@@ -149,7 +150,6 @@ def small_signal_model(plant, velocity_gain: float):
     and spool dynamics of the plant's own valve record, the load flow as a pure integrator (the oil
     column, ω_h ≈ 3.6·10³ rad/s on hydroid_bench, and the load's c/m are far above the loop's
     bandwidth). ``velocity_gain``: K_v in gain units per s per V."""
-    from scipy import signal
     a = plant.hyd.params[0]
     num = [velocity_gain * a.valve_omega ** 2]
     den = np.polymul([1.0, 0.0], np.polymul([a.driver_tau, 1.0] if a.driver_tau > 0 else [1.0],
@@ -160,7 +160,6 @@ def small_signal_model(plant, velocity_gain: float):
 def phase_crossover(system, delay: float = 0.0):
     """(ω_180, |G(jω_180)|) of an lti with an extra pure delay (the sample-and-hold's dt/2): the
     frequency where the phase first reaches −180°, found on a fine grid and refined by bisection."""
-    from scipy import optimize
 
     grid = np.logspace(-1, 4, 2000)
     _, h = system.freqresp(grid)

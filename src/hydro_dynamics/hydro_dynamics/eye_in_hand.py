@@ -30,6 +30,8 @@ from hydro_common.errors import ModelError
 from hydro_common.paths import config_directory
 from hydro_common.schema import Number, Schema, Vector, field, validate
 
+from .robot import load_robot
+
 
 # -- the config (config/vision/<robot>.yaml) ----------------------------------------------------------
 class CalibrationError(Schema):
@@ -156,7 +158,7 @@ def base_T_marker(target_position, yaw: float = 0.0) -> np.ndarray:
 def aruco_dictionary(name: str):
     """OpenCV's predefined ArUco dictionary of a name such as ``DICT_4X4_50`` (imports cv2 only
     when called: the rest of this module needs no OpenCV); ModelError if unknown."""
-    import cv2
+    import cv2  # deferred: OpenCV, only for the marker dictionary (the rest needs none)
     code = getattr(cv2.aruco, name, None) if name.startswith("DICT_") else None
     if not isinstance(code, int):
         known = ", ".join(n for n in dir(cv2.aruco) if n.startswith("DICT_"))
@@ -207,7 +209,6 @@ class EyeInHand:
         """The true camera (``calibration_error=False``) or the miscalibrated belief of the config's
         ``camera.calibration_error``; ``robot`` defaults to ``load_robot(config.robot)``."""
         if robot is None:
-            from .robot import load_robot
             robot = load_robot(config.robot)
         if not calibration_error:
             return cls(config.camera, robot)

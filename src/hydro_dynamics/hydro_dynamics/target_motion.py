@@ -25,6 +25,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from hydro_common.schema import validate
+
+from .eye_in_hand import Target
+
 MOTIONS = ("wc1", "wc1_continuous", "wc2", "static")
 
 
@@ -32,8 +36,6 @@ class TargetMotion:
     """position(t) of one of :data:`MOTIONS` (parameters: a ``Target`` config section)."""
 
     def __init__(self, target):
-        from .eye_in_hand import Target
-        from hydro_common.schema import validate
         self.spec = validate(Target, target, "target")
         self.motion = self.spec.motion
         self.centre = np.asarray(self.spec.circle_centre, dtype=float)

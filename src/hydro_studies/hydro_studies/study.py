@@ -19,6 +19,8 @@ from hydro_dynamics.trajectory import drive_trajectory
 
 from hydro_common.plotting import pyplot
 
+from . import study_platform, study_ur5
+
 
 def hdhsm_study(dt: float = 0.01, robot_name: str = "hdhsm7") -> dict:
     """Inverse dynamics of the seed-000 drive set; arrays keyed by name."""
@@ -125,7 +127,6 @@ def main(argv=None) -> int:
     if not args.dt > 0:
         parser.error("--dt must be positive")
     if args.study == "ur5":
-        from . import study_ur5
         if args.lagrange_stride < 1:
             parser.error("--lagrange-stride must be ≥ 1")
         if not args.speed > 0:
@@ -136,7 +137,6 @@ def main(argv=None) -> int:
         print(study_ur5.summary(cases))
         print("\nwrote " + ", ".join(str(f) for f in files))
     elif args.study == "platform":
-        from . import study_platform
         res = study_platform.platform_study(dt=args.dt)
         files = study_platform.write(res, args.out)
         print(study_platform.summary(res))

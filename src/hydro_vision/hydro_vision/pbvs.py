@@ -35,6 +35,8 @@ from typing import Mapping
 
 import numpy as np
 
+from hydro_dynamics.robot import load_robot
+
 from .baseline import LAWS, EulerBaseline
 from .bspline import OnlineBSpline
 from .ik import Arm5, IKResult
@@ -96,7 +98,6 @@ class _Planner:
     def from_config(cls, config: Mapping, q_start, t_start: float = 0.0, robot=None, **kwargs):
         """From the whole parsed config/vision/<robot>.yaml (its ``robot`` and ``planner``)."""
         if robot is None:
-            from hydro_dynamics.robot import load_robot
             robot = load_robot(config["robot"])
         return cls(robot, config["planner"], q_start, t_start, **kwargs)
 

@@ -18,6 +18,8 @@ import pathlib
 
 import numpy as np
 
+from hydro_common.plotting import pyplot
+
 from ..pbvs_runs import run_closed_loop
 
 NAME = "pbvs-closed-loop"
@@ -86,9 +88,7 @@ def table(runs: list[dict]) -> str:
 
 
 def plot(out: pathlib.Path, logs: dict) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     fig, axes = plt.subplots(3, 2, figsize=(12, 9))
     for col, (label, log) in enumerate(logs.items()):
         t = log["t"]

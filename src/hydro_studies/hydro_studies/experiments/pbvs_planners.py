@@ -26,6 +26,9 @@ import pathlib
 
 import numpy as np
 
+from hydro_common.plotting import pyplot
+from hydro_dynamics.eye_in_hand import load_vision_config
+
 from ..pbvs_runs import jerk_by_differences, run_planner
 
 APPROACH = 3.0        # s: the approach from the start pose, left out of the dynamic error
@@ -57,7 +60,6 @@ def run_conditions(name: str, out: pathlib.Path, motions, duration: float, movin
     overrides = None
     if short:                       # CI: a 6 s run, the target resting after 3 s
         duration, overrides = 6.0, {"target": {"hold_time": 3.0}}
-    from hydro_dynamics.eye_in_hand import load_vision_config
     default_v = float(load_vision_config("pbvs_arm5").planner["v_max"])
     runs, logs = [], {}
     for v_max in (default_v, SEED_V_MAX):
@@ -101,9 +103,7 @@ def plot(out: pathlib.Path, logs: dict) -> None:
 
 
 def _plot(out: pathlib.Path, logs: dict, suffix: str) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     for motion in sorted({k[0] for k in logs}):
         fig, axes = plt.subplots(1, 2, figsize=(11, 4))
         for (m, planner, errors), run in logs.items():
