@@ -14,6 +14,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from hydro_common.layout import HYDRAULICS, REFERENCE, VALVE_COMMAND
 from hydro_common.node import array_message, output_qos
+from hydro_common.steps import Emit
 from hydro_control.joint_trajectory import from_message, plant_limits
 from hydro_sim.plant import load_plant
 
@@ -94,7 +95,8 @@ def test_realtime_controller_without_reference_warns_and_commands_neutral(launch
 # -- realtime: the trajectory node follows the plant's clock ---------------------------------------
 def test_realtime_trajectory_started_late_follows_the_plant_clock(launch, ros):
     """A realtime loop whose trajectory node starts 2 s after the plant: its references are stamped
-    with the plant's steps (k + 1 for state k) and start there, so the controller computes (not
+    with the plant's steps (the first state s gets s and s + 1, each later state k gets k + 1) and
+    start there, so the controller computes (not
     neutral) — with the node's own wall clock they were 2 s stale and the valves stayed neutral."""
     node, executor = ros
     states, refs, commands = {}, [], []
@@ -120,7 +122,7 @@ def test_realtime_trajectory_started_late_follows_the_plant_clock(launch, ros):
     assert np.all(np.diff(steps) > 0) and np.mean(np.diff(steps) == 1) > 0.95     # one per plant step
     q0 = refs[0][2][0]
     assert np.allclose(q0, load_plant("pbvs_arm5").outputs().q, atol=2e-3)   # the sine from its start: no jump
-    assert f"following the plant from step {first - 1}" in traj.log()
+    assert f"following the plant from step {first}" in traj.log()
     late = [c for c in commands if c.stamp[0] > first + 100]
     assert len(late) > 100
     assert np.mean([np.any(c.values != 0.0) for c in late]) > 0.9, logs()    # the controller computes
@@ -155,10 +157,15 @@ class FakePlant:
         (step, t), rows = REFERENCE.read(msg)
         self.refs[step] = (t, rows)
 
-    def run_to(self, k_end, log):
+    def run_to(self, k_end, log, hang_guard=60.0):
+        """Step to k_end, re-sending the state every 0.5 s while it waits, as the plant does (a state
+        published before the trajectory node's reader matched is not lost for ever)."""
         while self.k < k_end:
-            self.pub.publish(array_message(HYDRAULICS, np.zeros((5, self.n_act)), stamp=(self.k, self.k * self.dt)))
-            assert spin_until(self.executor, lambda: self.k + 1 in self.refs, 10), log()
+            for _ in range(int(hang_guard / 0.5)):
+                self.pub.publish(array_message(HYDRAULICS, np.zeros((5, self.n_act)), stamp=(self.k, self.k * self.dt)))
+                if spin_until(self.executor, lambda: self.k + 1 in self.refs, 0.5):
+                    break
+            assert self.k + 1 in self.refs, log()
             self.k += 1
 
 
@@ -169,9 +176,8 @@ def test_trajectory_node_follows_a_joint_trajectory_and_rejects_malformed_ones(l
     names = list(plant.joint_names)
     fake = FakePlant(node, executor, dt, len(plant.hyd.specs))
     traj = launch("hydro_control", "trajectory_node", "-p", f"robot:={robot}", "-p", "trajectory:=hold")
-    assert spin_until(executor, lambda: 0 in fake.refs, 60), traj.log()
-    assert np.array_equal(fake.refs[0][1][0], plant.y[:plant.n_mech])          # hold: the start pose
     fake.run_to(20, traj.log)                                                  # references of steps ≤ 20 sent
+    assert np.array_equal(fake.refs[0][1][0], plant.y[:plant.n_mech])          # hold: the start pose
 
     # joints in another order, a subset; velocities given → cubic Hermite segments after a lead-in
     points = [(0.05, [0.2, -0.1], [0.5, 0.0]), (0.12, [0.3, 0.1], [0.0, 0.2]), (0.2, [0.25, 0.0], [0.0, 0.0])]
@@ -226,28 +232,27 @@ def test_combined_controllers_read_every_default_gains_file():
     assert np.array_equal(a["k1"], calibrate(model)["k1"])       # calibrated, not the class's placeholder
 
 
-def test_trajectory_node_fills_the_steps_whose_states_it_missed(ros):
-    """Lockstep (docs/topics.md): a trajectory node whose reader matched late sees state 0, then 7
-    (states 1–6 went out before the plant's writer saw its reader); it must still publish the
-    references of steps 1 … 8 in order — a missing one stalled a decimated controller — and a
-    repeated state re-sends k and k + 1 (a reference k a late reader missed would hold the loop)."""
-    from hydro_common.node import array_message, output_qos
+def test_trajectory_node_answers_each_state_with_the_next_reference_and_fills_what_is_still_needed(ros):
+    """Lockstep (docs/topics.md) through the node's step host: the first state 0 gets the references
+    of steps 0 and 1; a node whose reader matched late sees state 0, then 7 (states 1–6 went out
+    before the plant's writer saw its reader): it publishes 7 and 8 — the references the plant still
+    needs (those of steps it has passed are skipped, counted) — and a repeated state re-sends k and
+    k + 1 (a reference k a late reader missed would hold the loop)."""
+    from hydro_common.node import array_message
     from hydro_control.trajectory_node import TrajectoryNode
     from rclpy.parameter import Parameter
     node, _ = ros
     traj = TrajectoryNode(context=node.context, parameter_overrides=[Parameter("robot", value="pbvs_arm5")])
     sent = []
-    traj.publish = sent.append
+    traj.host.publish = lambda emit: sent.append(emit.step)
     state = lambda k: array_message(HYDRAULICS, np.zeros((5, 5)), stamp=(k, k * 1e-3))   # noqa: E731
-    traj.last_step = 0                     # step 0 went out at start
-    traj._on_state(state(0))
-    assert sent == [0, 1]                  # the waiting plant's state 0: step 0 again, then 1
-    traj.last_step = 1
-    traj._on_state(state(7))
-    assert sent[2:] == [2, 3, 4, 5, 6, 7, 8]
-    traj.last_step = 8
-    traj._on_state(state(7))               # the plant re-publishing the state it waits on
-    assert sent[9:] == [7, 8]
+    on_state = traj.host.callbacks["hydraulics/state"]
+    on_state(state(0))
+    assert sent == [0, 1]
+    on_state(state(7))
+    assert sent[2:] == [7, 8] and traj.core.counts["skipped"] == 5
+    on_state(state(7))                     # the plant re-publishing the state it waits on
+    assert sent[4:] == [7, 8]
     traj.destroy_node()
 
 
@@ -273,20 +278,26 @@ def test_lockstep_controller_answers_a_repeated_state_with_the_same_command(ros)
     rows = np.vstack([out.p_a, out.p_b, out.spool, out.length, out.velocity])
     ref = np.vstack([out.q + 0.01, np.zeros(5), np.zeros(5)])
     from sensor_msgs.msg import JointState
+    ctrl.core.report = None
+    offer = lambda topic, msg, size: ctrl.core.offer(topic, *ctrl._stamped(HYDRAULICS if topic == "hydraulics/state"  # noqa: E731
+                                                                         else REFERENCE, msg, size))
+    send = lambda emits: [ctrl._publish(e) for e in emits]                                           # noqa: E731
+    from sensor_msgs.msg import JointState
     for k in (0, 1):
-        ctrl._on_reference(array_message(REFERENCE, ref, stamp=(k, k * 1e-3)))
+        send(offer("reference", array_message(REFERENCE, ref, stamp=(k, k * 1e-3)), 5))
         js = JointState(position=out.q.tolist(), velocity=[0.0] * 5)
         js.header.stamp.nanosec = k * 1_000_000
-        ctrl._on_joints(js)
-    ctrl._on_state(array_message(HYDRAULICS, rows, stamp=(0, 0.0)))
+        if "joint_states" in ctrl.core._by_name:
+            send(ctrl.core.offer("joint_states", *ctrl._read_joints(js)))
+    send(offer("hydraulics/state", array_message(HYDRAULICS, rows, stamp=(0, 0.0)), 5))
     assert [c.stamp[0] for c in sent] == [0] and np.any(sent[0].values != 0.0)
     updates = []
     update = ctrl.controller.update
     ctrl.controller.update = lambda *a: updates.append(1) or update(*a)
-    ctrl._on_state(array_message(HYDRAULICS, rows, stamp=(0, 0.0)))          # repeated
+    send(offer("hydraulics/state", array_message(HYDRAULICS, rows, stamp=(0, 0.0)), 5))          # repeated
     assert [c.stamp[0] for c in sent] == [0, 0] and np.array_equal(sent[1].values, sent[0].values)
     assert updates == []                                                     # not computed again
-    ctrl._on_state(array_message(HYDRAULICS, rows, stamp=(1, 1e-3)))
+    send(offer("hydraulics/state", array_message(HYDRAULICS, rows, stamp=(1, 1e-3)), 5))
     assert [c.stamp[0] for c in sent] == [0, 0, 1] and updates == [1]
     ctrl.destroy_node()
 
@@ -309,6 +320,7 @@ def test_trajectory_node_holds_the_last_reachable_pose_when_its_source_leaves_th
             (step, t), rows = REFERENCE.read(msg)
             sent[step] = rows
     traj.pub = Probe()
+    traj.publish = lambda k: traj._publish(Emit(k, k * traj.dt, traj.rows(k)))     # noqa: E731
     plant = load_plant("platform3")
     source = make_reference(plant, "T2")
     platform = plant.platform
@@ -330,7 +342,7 @@ def test_trajectory_node_holds_the_last_reachable_pose_when_its_source_leaves_th
         JointTrajectoryPoint(positions=[0.6, 0.0, 0.0], velocities=[0.0] * 3,
                              time_from_start=Duration(sec=2, nanosec=0))])
     traj._on_joint_trajectory(msg)
-    assert traj.held_at is None
+    assert traj.source.held_at is None
     for k in range(k0, k0 + 201):
         traj.publish(k)
     assert sent[k0 + 200][0] == pytest.approx([0.6, 0.0, 0.0], abs=1e-9)

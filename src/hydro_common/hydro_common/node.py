@@ -291,7 +291,7 @@ class Health:
         self._pending: dict[str, int] = {}
         self._last_log: dict[str, float] = {}
         self._last_event = -1e9
-        self._values = values
+        self._values = [values] if values is not None else []
         self.publishers: list[CheckedPublisher] = []
         self._diag = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
         node.create_timer(1.0, self.publish_diagnostics)
@@ -314,6 +314,10 @@ class Health:
         ``nan_rows``: not measured), ±inf does not."""
         return CheckedPublisher(self, msg_type, topic, qos, allow_nan)
 
+    def add_values(self, values) -> None:
+        """One more source of ``/diagnostics`` values (a callable returning a dict)."""
+        self._values.append(values)
+
     def publish_diagnostics(self) -> None:
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
         status = DiagnosticStatus()
@@ -322,7 +326,7 @@ class Health:
         recent = time.monotonic() - self._last_event < 2.0
         status.level = DiagnosticStatus.WARN if recent else DiagnosticStatus.OK
         status.message = "rejecting data" if recent else "ok"
-        extra = self._values() if self._values is not None else {}
+        extra = {key: value for values in self._values for key, value in values().items()}
         sent = {f"{p.topic} published": p.published for p in self.publishers}
         status.values = [KeyValue(key=k, value=str(v)) for k, v in {**self.totals, **sent, **extra}.items()]
         msg = DiagnosticArray()

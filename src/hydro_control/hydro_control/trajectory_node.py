@@ -5,15 +5,14 @@ Parameters: ``robot``, ``trajectory`` (hold | step | sine | seed000 | T1 … T4)
 ``frequency``, ``target``, ``start_time``, ``initial_positions`` (the start position; default the
 plant's), ``rate`` (Hz, the plant's), ``mode`` (lockstep | realtime).
 
-Lockstep (docs/topics.md): the reference of step 0 is sent at start (again every 0.5 s until the
-plant's first state arrives, and with every state 0 the waiting plant re-publishes, so nodes may
-start in any order); each ``hydraulics/state`` stamped k is answered with the reference of step
-k + 1, ahead of the plant. Realtime: the plant's clock too — each state k is answered with the
-reference of step k + 1 (no gap filling: a late joiner starts at the plant's step), and the source
-starts at the first state this node receives (its time 0 is that state's time, so a trajectory node
-started while the plant runs begins its trajectory then, without a jump). A node's own wall clock
-would disagree with the plant's step count by however long apart they started, and the controller
-would find every reference stale.
+The step protocol is the step host's (hydro_common.steps, docs/topics.md) with a lead of one step:
+the first state (step s) is answered with the references of steps s and s + 1, each later state k
+with the reference of k + 1, ahead of the plant; lockstep, a state this node missed leaves no gap
+and a repeated state (the waiting plant re-sends it) re-sends k and k + 1. Realtime: the plant's
+clock too (no gap filling), and the source starts at the first state this node receives (its time
+0 is that state's time, so a trajectory node started while the plant runs begins its trajectory
+then, without a jump). A node's own wall clock would disagree with the plant's step count by
+however long apart they started, and the controller would find every reference stale.
 
 ``joint_trajectory`` (trajectory_msgs/JointTrajectory, the topic interface of ros2_controllers'
 JointTrajectoryController): an accepted trajectory replaces the current reference from the next
@@ -33,19 +32,19 @@ from __future__ import annotations
 
 import sys
 
-import numpy as np
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
-from hydro_common.layout import HYDRAULICS, REFERENCE, LayoutError
-from hydro_common.node import (Health, array_message, as_float, as_floats, declare, one_of, output_qos, run_node,
-                               time_stamp)
+from hydro_common.layout import HYDRAULICS, REFERENCE
+from hydro_common.node import array_message, as_float, as_floats, declare, one_of, output_qos, run_node, time_stamp
+from hydro_common.step_node import StepHost
 from hydro_sim.plant import load_plant
 
-from .joint_trajectory import TrajectoryError, from_message, plant_limits
+from .joint_trajectory import TrajectoryError, plant_limits
+from .reference_source import ReferenceSource
 from .trajectories import TRAJECTORIES, make_reference
 
 
@@ -63,48 +62,39 @@ class TrajectoryNode(Node):
         initial = declare(self, "initial_positions", [], "start pose (empty: the plant's default)", check=as_floats())
         rate = declare(self, "rate", 1000.0, "the plant's steps per second", check=as_float(0.0, 1e6))
         self.mode = declare(self, "mode", "lockstep", "lockstep | realtime", check=one_of("lockstep", "realtime"))
-        plant = load_plant(robot, dt=1.0 / rate, initial=initial)     # the model: joints, start pose
         self.dt = 1.0 / rate
-        self.reference = make_reference(plant, name, amplitude=amplitude, frequency=frequency,
-                                        target=target or None, start_time=start)
-        self.names = list(plant.joint_names)
-        self.limits = plant_limits(plant)
-        reason = self.limits(self.reference(0.0)[0]) if self.limits else None
-        if reason:
-            raise ValueError(f"trajectory {name} starts outside {robot}'s limits: {reason}")
-        self.held_at = None                           # time at which the source left the limits
-        self._previous, self._switch = None, 0.0      # the source before the last accepted trajectory
-        self.last_step = -1                           # the newest step published
-        self.last_state = -1                          # the newest state received (lockstep)
-        self.n = len(self.names)
-        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        self.health = Health(self)
+        model = load_plant(robot, dt=self.dt, initial=initial)          # the model: joints, start pose, limits
+        reference = make_reference(model, name, amplitude=amplitude, frequency=frequency,
+                                   target=target or None, start_time=start)
+        self.source = ReferenceSource(reference, model.joint_names, plant_limits(model), self.dt)
+        self.source.check_start(robot, name)
+        self.last_step = -1                                              # the newest reference published
+        self.host = host = StepHost(self)
+        self.health = host.health
         self.pub = self.health.publisher(Float64MultiArray, "reference", output_qos())
         self.pub_js = self.health.publisher(JointState, "desired_joint_states", output_qos())
-        self._msg, self._js = None, JointState(name=self.names)
-        self.started = False
+        self._msg, self._js = None, JointState(name=self.source.names)
         self.create_subscription(JointTrajectory, "joint_trajectory", self._on_joint_trajectory,
                                  QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
-        self.create_subscription(Float64MultiArray, "hydraulics/state", self._on_state, qos)
-        if self.mode == "lockstep":
-            self.publish(0)
-            self.create_timer(0.5, self._until_started)
-        self.get_logger().info(f"{robot}: trajectory {name}, {self.n} joints, {self.mode}")
+        host.clock(Float64MultiArray, "hydraulics/state", lambda m: (*HYDRAULICS.read(m).stamp, None))
+        self.core = host.start(self._publish, compute=lambda step, t, _: self.rows(step + 1), start=self._start,
+                               mode=self.mode, lead=1, dt=self.dt)
+        self.get_logger().info(f"{robot}: trajectory {name}, {len(self.source.names)} joints, {self.mode}")
 
-    def rows(self, t: float) -> np.ndarray:
-        """The reference at t: the source's, or the one before the last switch for an earlier t."""
-        return self._previous(t) if self._previous is not None and t < self._switch else self.reference(t)
+    def _start(self, step, t, _):
+        if self.mode == "realtime":                # the source's time 0 is the plant's time now
+            self.source.shift(step * self.dt)
+            self.get_logger().info(f"following the plant from step {step} (t = {step * self.dt:.6g} s)")
+        return [self.rows(step)]
 
-    def _snapshot(self):
-        """The reference as it is now, as a function of t (kept as the one before a switch)."""
-        previous, switch, reference = self._previous, self._switch, self.reference
-        return lambda t: previous(t) if previous is not None and t < switch else reference(t)
+    def rows(self, step: int):
+        rows = self.source.rows(step)
+        if (reason := self.source.new_hold()) is not None:
+            self.health.count("reference held at the limits", reason, always=True)
+        return rows
 
-    def publish(self, step: int):
-        t = step * self.dt
-        rows = self.rows(t)
-        if self.limits is not None and self.held_at is None and (reason := self.limits(rows[0])):
-            rows = self._hold(step, reason)
+    def _publish(self, emit):
+        step, t, rows = emit.step, emit.step * self.dt, emit.value
         self.last_step = max(self.last_step, step)
         self._msg = array_message(REFERENCE, rows, stamp=(step, t), msg=self._msg)
         self.pub.publish(self._msg)
@@ -112,73 +102,15 @@ class TrajectoryNode(Node):
         self._js.position, self._js.velocity, self._js.effort = rows[0].tolist(), rows[1].tolist(), rows[2].tolist()
         self.pub_js.publish(self._js)
 
-    def _hold(self, step: int, reason: str) -> np.ndarray:
-        """The source has left the robot's limits at step (a built-in trajectory runs for ever: T2
-        leaves platform3's workspace at about 25 s): from then on the reference holds the last
-        reachable pose, at rest, until a new joint_trajectory is accepted — never a reference the
-        feedforward and the plant would refuse."""
-        t = step * self.dt
-        last = self.rows(max(0.0, t - self.dt))
-        held = np.zeros_like(last)
-        held[0] = last[0]
-        self._previous, self._switch = self._snapshot(), t
-        self.reference = lambda _t: held
-        self.held_at = t
-        self.health.count("reference held at the limits",
-                          f"the reference leaves the limits at t = {t:.6g} s ({reason}): holding the last "
-                          f"reachable pose {np.round(held[0], 6).tolist()} until a new joint_trajectory",
-                          always=True)
-        return held
-
-    def _next_step(self) -> int:
-        """The first step a trajectory received now can change: the one after the newest reference
-        sent (the controller already holds that one)."""
-        return self.last_step + 1
-
     def _on_joint_trajectory(self, msg):
-        step = self._next_step()
-        now = step * self.dt
+        step = self.last_step + 1          # the first step it can change: the controller holds the last one
         try:
-            spline = from_message(msg, self.names, now, self.rows(now), self.limits)
+            spline = self.source.accept(msg, step)
         except TrajectoryError as exc:
             self.health.count("joint_trajectory rejected", str(exc), always=True)
             return
-        self._previous, self._switch, self.reference = self._snapshot(), now, spline
-        self.held_at = None
         self.get_logger().info(f"joint_trajectory accepted: {len(msg.points)} points for {list(msg.joint_names)}, "
-                               f"from step {step} (t = {now:.6g} s) to t = {spline.end:.6g} s")
-
-    def _until_started(self):
-        if not self.started:
-            self.publish(0)
-
-    def _on_state(self, msg):
-        try:
-            (step, _), _ = HYDRAULICS.read(msg)
-        except LayoutError as exc:
-            self.health.count("hydraulics/state rejected", str(exc))
-            return
-        if self.mode == "realtime":
-            if not self.started:           # the source's time 0 is the plant's time now
-                source, t_start = self.reference, step * self.dt
-                self.reference = lambda t: source(t - t_start)
-                self.started = True
-                self.get_logger().info(f"following the plant from step {step} (t = {t_start:.6g} s)")
-            if step + 1 > self.last_step:
-                self.publish(step + 1)
-            return
-        if step == 0:              # the plant waits at step 0: a late feedforward or controller gets it too
-            self.publish(0)
-        self.started = True
-        # every step up to k + 1, in order: a state this node's reader missed (matched after the
-        # plant had gone on, e.g. while the controller held its command between control instants)
-        # must not leave a reference unpublished; a repeated state re-sends k + 1 (idempotent)
-        # a state seen before (the plant re-sends it while it waits) re-sends reference k too: a
-        # reference a late reader missed would otherwise hold the loop for ever
-        first = min(self.last_step + 1, step + 1) if step > self.last_state else step
-        self.last_state = max(self.last_state, step)
-        for k in range(first, step + 2):
-            self.publish(k)
+                               f"from step {step} (t = {step * self.dt:.6g} s) to t = {spline.end:.6g} s")
 
 
 def main(args=None):
