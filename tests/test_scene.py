@@ -44,8 +44,8 @@ def test_drawn_stroke_matches_plant(name):
     assert scene._cyl, "every machine here has cylinders"
     for q in _states(scene):
         frame = scene.frame(q)
-        L, _ = scene.plant.actuator_lengths(q, np.zeros_like(q))
-        retracted = scene.plant.hyd.params.retracted_length
+        L, _ = scene.model.actuator_lengths(q, np.zeros_like(q))
+        retracted = scene.model.hyd.params.retracted_length
         for i in scene._cyl:
             assert frame.lengths[i] - scene.retracted(i) == pytest.approx(L[i] - retracted[i], abs=1e-9)
             base, eye = frame.pivots[i]

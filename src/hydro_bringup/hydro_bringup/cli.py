@@ -239,7 +239,7 @@ def cmd_calibrate(args) -> int:
     from hydro_control.calibration import calibrate, comparison_table  # deferred: the controllers and plants
     from hydro_control.registry import CALIBRATED, model_name, read_gains, resolve_gains  # deferred: the controllers and plants
     from hydro_sim.mismatch import describe, machine_description, parse  # deferred: the controllers and plants
-    from hydro_sim.plant import load_plant  # deferred: the controllers and plants
+    from hydro_sim.model import load_model  # deferred: the controllers and plants
     from hydro_sim.sensors import sensor_names  # deferred: the controllers and plants
 
     family = ("velocity", "computed_force", "velocity+mccpm", "computed_force+mccpm")
@@ -247,7 +247,7 @@ def cmd_calibrate(args) -> int:
         print(f"hydro calibrate: k1/k2 belong to {', '.join(family)}, not {args.controller!r}", file=sys.stderr)
         return 2
     try:
-        model = load_plant(args.robot)
+        model = load_model(args.robot)
         machine = machine_description(args.robot, args.mismatch)
         sensors = args.sensors or "ideal"
         if sensors not in sensor_names(machine[1]):

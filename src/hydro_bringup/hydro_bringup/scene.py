@@ -1,8 +1,8 @@
 """What ``hydro view`` draws: the machine as placed primitives for one state (no rclpy, no viser).
 
-One model serves the view, the plant and the controllers: the scene is built from the plant of
-``hydro_sim.plant.load_plant`` — its robot (Pinocchio model and the URDF's ``<visual>`` shapes) or
-its parallel platform, and its hydraulic actuators (areas, stroke, retracted length).
+One model serves the view, the plant and the controllers: the scene is built from the read-only
+model of ``hydro_sim.model.load_model`` — its robot (Pinocchio model and the URDF's ``<visual>``
+shapes) or its parallel platform, and its hydraulic actuators (areas, stroke, retracted length).
 
 The hydraulic actuators are not URDF links; the scene computes them from the linkage:
 
@@ -30,8 +30,12 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+import pinocchio as pin
 
 from hydro_common.errors import ModelError
+from hydro_common.paths import read_description, robots_directory
+from hydro_dynamics.parallel import rotation
+from hydro_sim.model import load_model
 
 STEEL = (190, 190, 200)
 BASE = (120, 120, 128)
@@ -63,7 +67,6 @@ class Frame:
 
 def quaternion(rot: np.ndarray) -> np.ndarray:
     """(w, x, y, z) of a rotation matrix, w ≥ 0 (Pinocchio's Quaternion)."""
-    import pinocchio as pin
     x, y, z, w = pin.Quaternion(np.asarray(rot, dtype=float)).coeffs()
     q = np.array([w, x, y, z])
     return q if q[0] >= 0.0 else -q
@@ -71,7 +74,6 @@ def quaternion(rot: np.ndarray) -> np.ndarray:
 
 def axis_angle(axis, angle: float) -> np.ndarray:
     """Rotation matrix about a unit axis (Pinocchio's exp3 of axis·angle)."""
-    import pinocchio as pin
     return pin.exp3(np.asarray(axis, dtype=float) * float(angle))
 
 
@@ -88,7 +90,7 @@ def z_to(direction) -> np.ndarray:
 
 def pressure_color(p, p_low: float, p_high: float) -> tuple:
     """RGB (0–255) of a pressure on matplotlib's ``turbo`` map: p_low (tank) dark blue → p_high (supply) dark red."""
-    from matplotlib import colormaps
+    from matplotlib import colormaps        # deferred: matplotlib (heavy) only once a colour is asked for
     s = float(np.clip((p - p_low) / (p_high - p_low), 0.0, 1.0)) if np.isfinite(p) else 0.5
     r, g, b, _ = colormaps["turbo"](s)
     return (int(round(255 * r)), int(round(255 * g)), int(round(255 * b)))
@@ -122,14 +124,15 @@ class MachineScene:
         """Actuator i's pin-to-pin length fully retracted, as drawn (m)."""
         return self._cyl[i].retracted
 
-    def __init__(self, plant):
-        if not (hasattr(plant, "robot") or hasattr(plant, "platform")):
-            raise ModelError(f"{type(plant).__name__}: the view draws a serial robot or the parallel "
+    def __init__(self, model):
+        """``model``: a hydro_sim.model.Model (or a plant: the same attributes)."""
+        if not (hasattr(model, "robot") or hasattr(model, "platform")):
+            raise ModelError(f"{type(model).__name__}: the view draws a serial robot or the parallel "
                              "platform, not an actuator bench")
-        self.plant = plant
-        hyd = plant.hyd
+        self.model = model
+        hyd = model.hyd
         self.actuator_names = list(hyd.names)
-        self.joint_names = list(plant.joint_names)
+        self.joint_names = list(model.joint_names)
         self.p_low = float(hyd.fluid.tank_pressure)
         self.p_high = float(hyd.supply.pressure)
         self.shapes: list[Shape] = []
@@ -148,11 +151,11 @@ class MachineScene:
             if retracted <= 0.0:                          # joint's cylinder): drawn as long as its stroke
                 retracted = float(par.stroke[i])
             self._cyl[i] = _Cylinder(name, r_bore, r_rod, retracted, float(par.stroke[i]))
-        self.kind = "platform" if hasattr(plant, "platform") else "serial"
+        self.kind = "platform" if hasattr(model, "platform") else "serial"
         if self.kind == "platform":
-            self._init_platform(plant.platform)
+            self._init_platform(model.platform)
         else:
-            self._init_serial(plant.robot)
+            self._init_serial(model.robot)
         for i, cyl in self._cyl.items():
             base = f"/actuators/{cyl.name}"
             wall = 1.25 * cyl.r_bore
@@ -166,7 +169,6 @@ class MachineScene:
 
     # -- construction -------------------------------------------------------------------------
     def _init_serial(self, robot):
-        import pinocchio as pin
         self.robot = robot
         self.up = _up(robot.gravity_vector)
         self.geom = pin.buildGeomFromUrdfString(robot.model, robot.urdf_path.read_text(), pin.GeometryType.VISUAL)
@@ -219,7 +221,7 @@ class MachineScene:
                 info["child"] = lk.b * u                                  # in the moving joint frame
                 info["parent"] = lk.a * (axis_angle(axis, -lk.phi0) @ u)  # in the joint frame at q = 0
             elif i in self._cyl:
-                spec = self.plant.hyd.specs[i]
+                spec = self.model.hyd.specs[i]
                 info["behind"] = float(spec.position_at_zero) + self._cyl[i].retracted   # l − q
                 R0 = self.data.oMi[jid].rotation
                 candidates = [e for e in np.eye(3) if abs(e @ axis) < 1e-9]
@@ -300,7 +302,6 @@ class MachineScene:
         out.lengths[self.actuator_names.index(cyl.name)] = length
 
     def _serial_frame(self, q, out: Frame):
-        import pinocchio as pin
         model, data = self.robot.model, self.data
         pin.forwardKinematics(model, data, q)
         pin.updateGeometryPlacements(model, data, self.geom, self.gdata)
@@ -329,7 +330,6 @@ class MachineScene:
                 out.poses[f"{name}/motor_b"] = (o + 0.25 * radius * axis_w, wxyz)
 
     def _platform_frame(self, q, out: Frame):
-        from hydro_dynamics.parallel import rotation
         pf = self.platform
         rot = rotation(q[1], q[2])
         centre = np.array([0.0, 0.0, q[0]])
@@ -359,16 +359,13 @@ def _perpendicular(axis) -> np.ndarray:
 
 
 def scene_for(robot: str) -> MachineScene:
-    """The scene of a config/robots name or path (the plant's own model of it)."""
-    from hydro_sim.plant import load_plant
-    return MachineScene(load_plant(robot))
+    """The scene of a config/robots name or path (its model, hydro_sim.model.load_model)."""
+    return MachineScene(load_model(robot))
 
 
 def robot_for_joints(names) -> str:
-    """The config/robots machine whose plant publishes exactly these joint names (for a bag or a
-    live run that does not say which robot it is); ModelError if none or several do."""
-    from hydro_common.paths import read_description, robots_directory
-    from hydro_sim.plant import load_plant
+    """The config/robots machine whose model has exactly these joint names (for a bag or a live run
+    that does not say which robot it is); ModelError if none or several do."""
     names = list(names)
     found = []
     for path in sorted(robots_directory().glob("*.yaml")):
@@ -376,7 +373,7 @@ def robot_for_joints(names) -> str:
             _, desc = read_description(path.stem)
             if "hydraulics" not in desc or desc.get("type") == "actuator_bench":
                 continue
-            if list(load_plant(path.stem).joint_names) == names:
+            if load_model(path.stem).joint_names == names:
                 found.append(path.stem)
         except (ModelError, OSError):
             continue

@@ -57,8 +57,7 @@ class View:
         self._aim_camera()
 
         gui = server.gui
-        self.title = gui.add_markdown(f"**{title or 'hydro view'}** — {scene.plant.__class__.__name__} "
-                                      f"`{getattr(scene.plant, 'robot', getattr(scene.plant, 'platform', None)).name}`")
+        self.title = gui.add_markdown(f"**{title or 'hydro view'}** — {scene.kind} `{scene.model.name}`")
         self.legend = gui.add_markdown(
             f"Chambers coloured by pressure: dark blue = tank {self._bar(scene.p_low)} bar → green → dark red = supply {self._bar(scene.p_high)} bar")
         self.show_machine = gui.add_checkbox("machine", initial_value=True)

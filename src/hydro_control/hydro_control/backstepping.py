@@ -6,7 +6,7 @@ condition III couples J_jᵀz₂ into the flow equation with units that do not m
 Model (the plant's, used through its objects, never copied)
 ------------------------------------------------------------
 Joints q ∈ ℝⁿ, one actuator per joint with the joint-effort ratio r_j(q) = ∂l_j/∂q_j of its
-transmission (linkage, reducer or direct: J_j = diag(r), ``hydro_sim.plant.transmission``):
+transmission (linkage, reducer or direct: J_j = diag(r), ``hydro_sim.transmission.transmission``):
 
     M(q) q̈ + C(q, q̇) q̇ + G(q) = r∘(F − F_f(ẋ)) + d + Δ                                      (1)
 
@@ -107,7 +107,7 @@ from numba import njit
 from hydro_sim.actuator import (MOTOR, actuator_force, bulk_modulus, chamber_volumes, density_ratio,
                                 effective_areas, friction_force, relief_flow, swept_density,
                                 valve_opening_for_flow)
-from hydro_sim.plant import transmission
+from hydro_sim.transmission import transmission
 
 from .base import Controller, Gain, GainError, Measurement
 from .registry import read_gains_file

@@ -42,7 +42,8 @@ import json
 import numpy as np
 
 from hydro_sim.actuator import hydraulic_stiffness
-from hydro_sim.plant import ActuatorBench, load_plant
+from hydro_sim.model import load_model
+from hydro_sim.plant import ActuatorBench
 from hydro_sim.sensors import Machine
 
 VOLTS = (2.0, 4.0, 6.0, 8.0, 10.0)
@@ -208,4 +209,4 @@ def comparison_table(result) -> str:
 
 
 if __name__ == "__main__":       # python -m hydro_control.calibration
-    print(comparison_table(calibrate(load_plant("platform3"))))
+    print(comparison_table(calibrate(load_model("platform3"))))

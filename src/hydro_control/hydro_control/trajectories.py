@@ -18,6 +18,9 @@ import math
 
 import numpy as np
 
+from hydro_dynamics.parallel import platform_trajectory
+from hydro_dynamics.trajectory import drive_trajectory
+
 TRAJECTORIES = ("hold", "step", "sine", "seed000", "T1", "T2", "T3", "T4", "surface")
 
 
@@ -58,7 +61,6 @@ def make_reference(model, name: str, q0=None, amplitude=0.05, frequency=0.5, tar
             return np.vstack([q0 + on * amp * s, on * amp * w * c, -on * amp * w**2 * s, -on * amp * w**3 * c])
         return sine
     if name in ("T1", "T2", "T3", "T4", "surface"):
-        from hydro_dynamics.parallel import platform_trajectory
         if n != 3:
             raise ValueError(f"trajectory {name} is the platform's (z, α, β); this robot has {n} joints")
 
@@ -66,7 +68,6 @@ def make_reference(model, name: str, q0=None, amplitude=0.05, frequency=0.5, tar
             return np.vstack([r[0] for r in platform_trajectory(name, t)])
         return platform
     if name == "seed000":
-        from hydro_dynamics.trajectory import drive_trajectory
         robot = getattr(model, "robot", None)
         if robot is None or "seed000" not in robot.description.get("drives", {}):
             raise ValueError("trajectory 'seed000' needs a robot with drives.seed000 (hdhsm7)")

@@ -8,6 +8,7 @@ plant's external load for the step starting at ``plant.t`` (called before every 
 from __future__ import annotations
 
 from hydro_common.errors import ModelError
+from hydro_dynamics.milling import MillingLoad
 
 DISTURBANCES = ("milling",)
 
@@ -20,6 +21,5 @@ def make_disturbance(name: str | None, plant):
         if not hasattr(plant, "platform"):
             raise ModelError("disturbance 'milling' acts on the parallel platform (a PlatformPlant); "
                              f"got {type(plant).__name__}")
-        from hydro_dynamics.milling import MillingLoad
         return MillingLoad(plant.platform)
     raise ModelError(f"unknown disturbance {name!r} (one of {', '.join(DISTURBANCES)})")

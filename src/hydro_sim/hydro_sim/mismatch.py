@@ -30,11 +30,14 @@ from __future__ import annotations
 import copy
 import difflib
 import re
+import tempfile
+from pathlib import Path
 
 import yaml
 
 from hydro_common.errors import ModelError
-from hydro_common.paths import config_directory
+from hydro_common.paths import config_directory, read_description
+from hydro_dynamics.urdf_gen import generate_urdf
 
 KEYS = ("bulk_modulus", "valve_flow_gain", "valve_lap", "leakage", "friction", "payload_mass", "link_mass",
         "supply_pressure", "supply_flow")
@@ -265,11 +268,6 @@ def machine_description(robot, mismatch) -> tuple:
     robot whose masses change gets its URDF generated from the changed description
     (hydro_dynamics.urdf_gen, which a test keeps equal to the committed URDFs) in a private
     directory, since its rigid-body model is read from the URDF."""
-    import tempfile
-    from pathlib import Path
-
-    from hydro_common.paths import read_description
-
     path, desc = robot if isinstance(robot, tuple) else read_description(robot)
     changes = parse(mismatch, f"{desc.get('name', 'robot')}.mismatch")
     if not changes:
@@ -277,7 +275,6 @@ def machine_description(robot, mismatch) -> tuple:
     machine = apply(desc, changes, f"{desc.get('name', 'robot')}.mismatch")
     masses = any(k.split(".")[0] in ("payload_mass", "link_mass") for k in changes)
     if masses and desc.get("type", "serial") == "serial":
-        from hydro_dynamics.urdf_gen import generate_urdf
         directory = Path(tempfile.mkdtemp(prefix="hydro-machine-"))
         (directory / machine["urdf"]).write_text(generate_urdf(machine))
         path = directory / Path(path).name

@@ -28,6 +28,7 @@ step in a fixed order (only for the sensors with noise), so a run is reproducibl
 """
 from __future__ import annotations
 
+import difflib
 from collections import deque
 
 import numpy as np
@@ -53,7 +54,6 @@ def sensor_set(desc: dict, name: str | None, where: str = "sensors") -> SensorSe
         return None
     sets = desc.get("sensors") or {}
     if name not in sets:
-        import difflib
         close = difflib.get_close_matches(name, list(sets) + [IDEAL], n=1)
         hint = f" (did you mean '{close[0]}'?)" if close else ""
         raise ModelError(f"{where}: {desc.get('name', 'robot')} has no sensor set {name!r}{hint} "

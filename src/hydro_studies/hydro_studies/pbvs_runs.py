@@ -130,13 +130,14 @@ def run_closed_loop(motion: str = "static", duration: float = 8.0, dt: float = 1
     """camera → PBVS → backstepping controller → pbvs_arm5 plant, in process (module docstring)."""
     from hydro_control.backstepping import BacksteppingController, load_gains
     from hydro_control.base import Measurement
+    from hydro_sim.model import load_model
     from hydro_sim.plant import load_plant
 
     vision = Vision.build(config, motion, False, overrides)
     n_frame = vision.frame_period(dt)
     q0 = start_pose(vision) if q_start is None else np.asarray(q_start, dtype=float)
     plant = load_plant(vision.config.robot, dt=dt, initial=list(q0))
-    model = load_plant(vision.config.robot, dt=dt)
+    model = load_model(vision.config.robot, dt=dt)          # the nominal model: no state, no integrator
     controller = BacksteppingController(model, gains or load_gains(vision.config.robot), dt)
     q_first = plant.outputs().q.copy()
     plan = PLANNERS[planner].from_config(vision.config.model_dump(), q_first, 0.0, robot=vision.robot)
