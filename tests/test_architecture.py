@@ -7,7 +7,10 @@ also those inside functions) and from each package.xml:
 * rclpy (and the ROS message packages' runtime) only in nodes (``*_node.py``), in hydro_common's node
   runner and in the ROS tools of hydro_bringup — never in an algorithm module;
 * hydro_dynamics imports without ROS or plotting (checked by importing all of it in a fresh
-  interpreter and looking at sys.modules).
+  interpreter and looking at sys.modules);
+* no import cycle between hydro's modules (every import statement, also inside functions), no file
+  in src over MAX_LINES lines, and every import inside a function marked ``# deferred: <why>`` (a
+  heavy optional dependency loaded only where it is used) — issue 20.
 """
 import ast
 import subprocess
@@ -19,6 +22,16 @@ import pytest
 from conftest import REPO
 
 SRC = REPO / "src"
+MAX_LINES = 450
+#: TEMPORARY (issue 20): src files (relative to src/) that other engineers of issue 20 are rewriting right
+#: now and that still break one of the three issue-20 checks at the end of this file (a file over MAX_LINES,
+#: an import inside a function without ``# deferred:``, a module in an import cycle — a cycle is excused
+#: only if every module in it is listed). Remove each entry as its rewrite lands; the set must end empty.
+PENDING_ISSUE_20 = {
+    "hydro_common/hydro_common/node.py",            # 11 imports inside functions (the step host's rewrite)
+    "hydro_control/hydro_control/runner.py",        # 9 imports inside functions (the step host's rewrite)
+    "hydro_studies/hydro_studies/pbvs_runs.py",     # 6 imports inside functions (the one-model rewrite)
+}
 PACKAGES = sorted(p.name for p in SRC.iterdir() if (p / "package.xml").is_file())
 ALLOWED = {
     "hydro_common": set(),
@@ -192,3 +205,169 @@ def test_every_controller_runs_on_the_model_and_the_measurements_alone(name, rob
         ff = load_feedforward(robot).compute
     log = run_closed_loop(machine, controller, make_reference(model, "hold"), 20, ff, model=model)
     assert np.all(np.isfinite(log["volts"]))
+
+
+# -- issue 20: no import cycles, imports at module level, no file over MAX_LINES ---------------------------
+def module_files(src=None) -> dict:
+    """Dotted module name → file, for every module of every package in src (a package's
+    ``__init__.py`` is the package's own name)."""
+    src = src or SRC
+    out = {}
+    for pkg in sorted(p for p in src.iterdir() if (p / "package.xml").is_file()):
+        for path in sorted((pkg / pkg.name).rglob("*.py")):
+            parts = list(path.relative_to(pkg).with_suffix("").parts)
+            out[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    return out
+
+
+def import_edges(name: str, path, known) -> dict:
+    """The hydro modules one module imports → the line of the first such import: every import
+    statement (also inside functions and under ``if``), relative imports resolved, ``from pkg import
+    name`` counted as the submodule ``pkg.name`` when that is a module, else as ``pkg``."""
+    tree = ast.parse(path.read_text(), str(path))
+    package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
+    out = {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            targets = [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                base = ".".join(package[:len(package) - node.level + 1] + ([node.module] if node.module else []))
+            targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in known else base for a in node.names]
+        else:
+            continue
+        for target in targets:
+            parts = target.split(".")
+            while parts and ".".join(parts) not in known:       # a name inside a module: that module
+                parts.pop()
+            target = ".".join(parts)
+            if target and target != name:
+                out.setdefault(target, node.lineno)
+    return out
+
+
+def import_graph(src=None) -> tuple[dict, dict]:
+    files = module_files(src)
+    return {name: import_edges(name, path, files) for name, path in files.items()}, files
+
+
+def import_cycles(graph: dict) -> list[list[str]]:
+    """One cycle (a path that returns to its start) per strongly connected component of more than
+    one module (Tarjan, iterative)."""
+    index, low, on_stack, stack, components = {}, {}, set(), [], []
+    for root in graph:
+        if root in index:
+            continue
+        work = [(root, iter(graph[root]))]
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            v, children = work[-1]
+            for w in children:
+                if w not in index:
+                    index[w] = low[w] = len(index)
+                    stack.append(w)
+                    on_stack.add(w)
+                    work.append((w, iter(graph[w])))
+                    break
+                if w in on_stack:
+                    low[v] = min(low[v], index[w])
+            else:
+                work.pop()
+                if work:
+                    low[work[-1][0]] = min(low[work[-1][0]], low[v])
+                if low[v] == index[v]:
+                    component = set()
+                    while True:
+                        w = stack.pop()
+                        on_stack.discard(w)
+                        component.add(w)
+                        if w == v:
+                            break
+                    if len(component) > 1:
+                        components.append(component)
+    cycles = []
+    for component in components:
+        start = min(component)
+        previous, queue = {start: None}, [start]            # shortest way back to start inside the component
+        for v in queue:
+            for w in sorted(graph[v]):
+                if w == start:
+                    path = [v]
+                    while previous[path[-1]] is not None:
+                        path.append(previous[path[-1]])
+                    cycles.append(path[::-1] + [start])
+                    break
+                if w in component and w not in previous:
+                    previous[w] = v
+                    queue.append(w)
+            else:
+                continue
+            break
+    return cycles
+
+
+def _pending(path) -> bool:
+    return path.relative_to(SRC).as_posix() in PENDING_ISSUE_20
+
+
+def test_no_import_cycle_between_hydros_modules():
+    """An import cycle hidden by an import inside a function is still a cycle: the module graph of
+    src counts every import statement; a cycle fails with its modules and the import lines."""
+    graph, files = import_graph()
+    bad = []
+    for cycle in import_cycles(graph):
+        if all(_pending(files[m]) for m in cycle):
+            continue
+        bad.append(" → ".join(f"{a} ({files[a].relative_to(SRC)}:{graph[a][b]})" for a, b in zip(cycle, cycle[1:]))
+                   + f" → {cycle[-1]}")
+    assert not bad, "import cycles:\n" + "\n".join(bad)
+
+
+def test_no_file_in_src_is_over_the_line_limit():
+    long = {p.relative_to(SRC).as_posix(): n for p in sorted(SRC.rglob("*.py"))
+            if (n := len(p.read_text().splitlines())) > MAX_LINES and not _pending(p)}
+    assert not long, f"over {MAX_LINES} lines (split along a seam): {long}"
+
+
+def inner_imports(path):
+    """(line, source text) of every import statement inside a function (def or async def, nested too)."""
+    text = path.read_text()
+    lines = text.splitlines()
+    found = {}
+    for fn in ast.walk(ast.parse(text, str(path))):
+        if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            for node in ast.walk(fn):
+                if isinstance(node, (ast.Import, ast.ImportFrom)):
+                    found[node.lineno] = "\n".join(lines[node.lineno - 1:node.end_lineno])
+    return sorted(found.items())
+
+
+def test_imports_are_at_module_level_unless_deliberately_deferred():
+    """An import inside a function hides a dependency (and it hid the import cycles): only a heavy
+    optional dependency loaded where it is used (viser, cv2, matplotlib, rclpy in a CLI command, …)
+    may be imported there, marked ``# deferred: <why>`` on the import's line."""
+    bad = [f"{path.relative_to(SRC)}:{line}: {code.strip()}"
+           for path in sorted(SRC.rglob("*.py")) if not _pending(path)
+           for line, code in inner_imports(path) if "# deferred:" not in code]
+    assert not bad, f"{len(bad)} imports inside functions without '# deferred: <why>':\n" + "\n".join(bad)
+
+
+def test_the_cycle_finder_finds_a_cycle_hidden_in_a_function(tmp_path):
+    """The checks above on a small made-up tree: a → b at module level, b → a inside a function
+    through ``from . import a``; a → c only inside a function (no cycle)."""
+    pkg = tmp_path / "demo_pkg"
+    (pkg / "demo_pkg").mkdir(parents=True)
+    (pkg / "package.xml").write_text("<package/>")
+    (pkg / "demo_pkg" / "__init__.py").write_text("")
+    (pkg / "demo_pkg" / "a.py").write_text("from .b import f\n\ndef g():\n    from . import c  # deferred: test\n")
+    (pkg / "demo_pkg" / "b.py").write_text("def f():\n    from . import a\n    return a\n")
+    (pkg / "demo_pkg" / "c.py").write_text("import os\n")
+    graph, files = import_graph(tmp_path)
+    assert graph["demo_pkg.a"] == {"demo_pkg.b": 1, "demo_pkg.c": 4}
+    assert graph["demo_pkg.b"] == {"demo_pkg.a": 2}
+    assert import_cycles(graph) == [["demo_pkg.a", "demo_pkg.b", "demo_pkg.a"]]
+    assert [line for line, _ in inner_imports(files["demo_pkg.b"])] == [2]
+    assert "# deferred:" in inner_imports(files["demo_pkg.a"])[0][1]
