@@ -31,7 +31,7 @@ from hydro_common.node import make_executor
 from hydro_control.registry import controller_class
 from hydro_control.runner import RunLog, RunSpec
 from hydro_sim.mismatch import as_text, parse
-from hydro_sim.plant import load_plant
+from hydro_sim.model import load_model
 
 from .launcher import Process, node_command, terminate_cleanly
 
@@ -101,13 +101,13 @@ def run_dds(spec: RunSpec, plant=None, model=None, log_dir=None, timeout: float 
             step_timeout: float = 60.0, hosts: dict[str, list[str]] | None = None) -> dict:
     """Execute ``spec`` over DDS; returns the arrays of :class:`hydro_control.runner.RunLog`. The
     signature of :func:`hydro_control.runner.run_in_process`: ``plant`` is not used (the plant is
-    a process), ``model`` is a plant model of ``spec.robot`` (for the reference's actuator lengths;
-    built if None). ``timeout``: wall seconds for the whole run; ``step_timeout``: the plant's lockstep
+    a process), ``model`` is the model of ``spec.robot`` (for the reference's actuator lengths;
+    hydro_sim.model.load_model if None). ``timeout``: wall seconds for the whole run; ``step_timeout``: the plant's lockstep
     timeout (a fresh install compiles the nodes' kernels on their first messages). ``hosts``: a
     command prefix per node name that runs it elsewhere — ``{"plant": ["ip", "netns", "exec", "A"]}``
     (tests/test_two_hosts.py: plant and controller side in two network namespaces), or an ``ssh``
     command line; the prefix must keep the node's process id (exec) so that stopping it works."""
-    model = model if model is not None else load_plant(spec.robot, spec.dt)
+    model = model if model is not None else load_model(spec.robot, spec.dt)
     n_act, nq = len(model.hyd.specs), model.n_mech
     needs_ff = controller_class(spec.controller).needs_feedforward
     work = Path(log_dir) if log_dir else Path(tempfile.mkdtemp(prefix="hydro-dds-"))
