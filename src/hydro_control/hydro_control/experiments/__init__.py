@@ -47,7 +47,6 @@ def progress(i: int, n: int, label: str, started: float | None = None) -> None:
 def write_series(path, log: dict) -> None:
     """A run's time series (the arrays of a hydro_control.runner.RunLog, or any dict of arrays with
     a ``t``) as CSV beside an experiment's metrics.json: t, then <name>_<column> per array."""
-
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     t = np.asarray(log["t"], dtype=float)
