@@ -30,7 +30,6 @@ MAX_LINES = 450
 PENDING_ISSUE_20 = {
     "hydro_common/hydro_common/node.py",            # 11 imports inside functions (the step host's rewrite)
     "hydro_control/hydro_control/runner.py",        # 9 imports inside functions (the step host's rewrite)
-    "hydro_studies/hydro_studies/pbvs_runs.py",     # 6 imports inside functions (the one-model rewrite)
 }
 PACKAGES = sorted(p.name for p in SRC.iterdir() if (p / "package.xml").is_file())
 ALLOWED = {

@@ -21,9 +21,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hydro_control.backstepping import BacksteppingController, load_gains
+from hydro_control.base import Measurement
 from hydro_dynamics.eye_in_hand import EyeInHand, load_vision_config
 from hydro_dynamics.robot import load_robot
 from hydro_dynamics.target_motion import make_target
+from hydro_sim.camera import RgbdCamera
+from hydro_sim.model import load_model
+from hydro_sim.plant import load_plant
+from hydro_vision.ik import Arm5
 from hydro_vision.marker import MarkerEstimator, base_T_target
 from hydro_vision.pbvs import BaselinePlanner, PbvsPlanner
 
@@ -43,7 +49,6 @@ class Vision:
 
     @classmethod
     def build(cls, config="pbvs_arm5", motion=None, calibration_error=False, overrides=None):
-        from hydro_sim.camera import RgbdCamera
         cfg = load_vision_config(config, overrides)
         robot = load_robot(cfg.robot)
         true_eye = EyeInHand.from_config(cfg, robot)
@@ -76,7 +81,6 @@ class Vision:
 def start_pose(vision: Vision, t0: float = 0.0, away=(0.12, -0.12, 0.10)) -> np.ndarray:
     """A start pose that sees the target: the gripper pointing down at ``away`` (m) from the goal
     above the target's position at t0 (the well-constrained IK, hydro_vision.ik)."""
-    from hydro_vision.ik import Arm5
     arm = Arm5.from_robot(vision.robot)
     goal = vision.target.position(t0) + np.asarray(vision.config.planner["goal_offset"], dtype=float)
     q = np.zeros(vision.robot.nq)
@@ -128,10 +132,6 @@ def run_planner(planner: str = "bspline", motion: str = "wc1", duration: float =
 def run_closed_loop(motion: str = "static", duration: float = 8.0, dt: float = 1e-3, planner: str = "bspline",
                     config="pbvs_arm5", overrides=None, gains=None, q_start=None) -> dict:
     """camera → PBVS → backstepping controller → pbvs_arm5 plant, in process (module docstring)."""
-    from hydro_control.backstepping import BacksteppingController, load_gains
-    from hydro_control.base import Measurement
-    from hydro_sim.model import load_model
-    from hydro_sim.plant import load_plant
 
     vision = Vision.build(config, motion, False, overrides)
     n_frame = vision.frame_period(dt)
