@@ -202,8 +202,22 @@ def _resume(watcher, fqn: str, timeout: float = 30.0) -> str | None:
     return None if result.successful else f"{fqn}: paused false refused: {result.reason}"
 
 
+def private_domain_ids() -> range:
+    """The ROS_DOMAIN_IDs a private domain is drawn from: HYDRO_DOMAIN_IDS=LO-HI when set (the tests
+    give each pytest-xdist worker its own, so runs of two workers never share a domain), else 1–100."""
+    text = os.environ.get("HYDRO_DOMAIN_IDS", "1-100")
+    try:
+        lo, hi = (int(v) for v in text.split("-"))
+    except ValueError:
+        lo = hi = -1
+    if not 0 <= lo <= hi <= 232:
+        raise ValueError(f"HYDRO_DOMAIN_IDS={text!r}: expected LO-HI with 0 <= LO <= HI <= 232")
+    return range(lo, hi + 1)
+
+
 def _private_domain():
-    return 1 + (os.getpid() * 7) % 100
+    ids = private_domain_ids()
+    return ids[(os.getpid() * 7) % len(ids)]
 
 
 def launch(scenario: dict, duration: float | None = None, record: str | None = None, domain_id=None,

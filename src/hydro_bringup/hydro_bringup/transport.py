@@ -33,7 +33,7 @@ from hydro_control.runner import RunLog, RunSpec
 from hydro_sim.mismatch import as_text, parse
 from hydro_sim.model import load_model
 
-from .launcher import Process, node_command, terminate_cleanly
+from .launcher import Process, node_command, private_domain_ids, terminate_cleanly
 
 _domains = itertools.count()
 
@@ -43,8 +43,10 @@ class TransportError(RuntimeError):
 
 
 def private_domain() -> int:
-    """A ROS_DOMAIN_ID for one run: this process's id and a counter (runs may be in parallel)."""
-    return 1 + (os.getpid() * 11 + 17 * next(_domains)) % 100
+    """A ROS_DOMAIN_ID for one run: this process's id and a counter (runs may be in parallel), from
+    launcher.private_domain_ids()."""
+    ids = private_domain_ids()
+    return ids[(os.getpid() * 11 + 17 * next(_domains)) % len(ids)]
 
 
 def _robot_argument(robot, directory: Path) -> str:
