@@ -1,2 +1,4 @@
-"""hydro_sim — see src/hydro_sim/package.xml. Nothing is implemented here yet: the models, controllers and
-nodes of this package are the subject of later issues (DESIGN.md)."""
+"""hydro_sim — the simulated machine (no rclpy outside the nodes): the read-only machine model
+(:mod:`hydro_sim.model`, what controllers get), the plants built on it (:mod:`hydro_sim.plant`: model +
+state + integrator), the actuator physics, mismatch and sensors, the RGB-D camera; nodes plant_node and
+camera_node."""
