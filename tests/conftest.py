@@ -14,6 +14,52 @@ PREFIX = Path(sys.prefix)
 _counter = itertools.count()
 
 
+def _worker_domains() -> tuple[range, range]:
+    """(the ids the domain_id fixture hands out, the ids of the private domains that hydro's own code
+    draws: HYDRO_DOMAIN_IDS) of this pytest process: ROS_DOMAIN_ID 1–100 split between the
+    pytest-xdist workers (make test runs two), and each worker's share split between the two, so no
+    two tests that run at the same time, nor the processes they start, ever share a domain."""
+    workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    index = int(os.environ.get("PYTEST_XDIST_WORKER", "gw0")[2:])
+    size = 100 // workers
+    if size < 2:
+        raise pytest.UsageError(f"{workers} pytest-xdist workers: at most 50 (each needs two ROS domains)")
+    first = 1 + index * size
+    return range(first, first + size // 2), range(first + size // 2, first + size)
+
+
+FIXTURE_DOMAINS, PRIVATE_DOMAINS = _worker_domains()
+os.environ["HYDRO_DOMAIN_IDS"] = f"{PRIVATE_DOMAINS[0]}-{PRIVATE_DOMAINS[-1]}"   # inherited by every child
+
+
+def new_domain_id() -> int:
+    """A ROS_DOMAIN_ID of this worker's own, the next one each call (this process's id picks where in
+    the range it starts: two pytest runs side by side rarely meet)."""
+    return FIXTURE_DOMAINS[(os.getpid() * 13 + next(_counter)) % len(FIXTURE_DOMAINS)]
+
+
+TIER_MARKERS = ("dds", "slow", "browser", "netns")
+
+
+@pytest.hookimpl(tryfirst=True)     # before pytest-xdist's, which reads xdist_group (--dist loadgroup)
+def pytest_collection_modifyitems(config, items):
+    """A test that takes a ROS domain (the launch, ros or domain_id fixture) must be marked dds, or
+    make test-fast would start node processes. Under pytest-xdist, the netns tests run on one worker
+    (one after the other), and the tests of a module with a module-scoped fixture (an expensive setup
+    shared by its tests) on one worker, so that the setup is made once."""
+    unmarked = [item.nodeid for item in items
+                if "domain_id" in item.fixturenames and item.get_closest_marker("dds") is None]
+    if unmarked:
+        raise pytest.UsageError("these take a ROS domain but are not marked dds: " + ", ".join(unmarked))
+    if not config.pluginmanager.hasplugin("xdist"):
+        return
+    for item in items:
+        if item.get_closest_marker("netns"):
+            item.add_marker(pytest.mark.xdist_group("netns"))
+        elif any(d.scope == "module" for defs in item._fixtureinfo.name2fixturedefs.values() for d in defs):
+            item.add_marker(pytest.mark.xdist_group(item.module.__name__))
+
+
 def node_executable(package: str, executable: str) -> Path:
     """Where `ros2 run PACKAGE EXECUTABLE` finds it: <prefix>/lib/<package>/<executable>."""
     path = PREFIX / "lib" / package / executable
@@ -25,7 +71,7 @@ def node_executable(package: str, executable: str) -> Path:
 @pytest.fixture
 def domain_id():
     """A ROS_DOMAIN_ID private to this test (and to this pytest process, for parallel runs)."""
-    return 1 + (os.getpid() * 13 + next(_counter)) % 100
+    return new_domain_id()
 
 
 class NodeProcess:

@@ -32,6 +32,7 @@ def test_plant_has_the_stated_friction(model):
     assert np.allclose(plant_friction_parameters(X.make_plant(friction=False)), [[20.0, 200.0, 10.0]] * 3)
 
 
+@pytest.mark.slow
 def test_parameters_converge_to_the_plant_friction(runs):
     """From θ̂(0) = 0 the estimates approach the plant's F_c, F_v within 10 s: F_v within 10 %
     (observed ≤ 5 %), F_c within 40 % (observed ≤ 22 %, biased high: the steady orifice inversion
@@ -52,6 +53,7 @@ def test_parameters_converge_to_the_plant_friction(runs):
     assert max(r["saturation_fraction"]) == 0.0
 
 
+@pytest.mark.slow
 def test_iae_after_adaptation_below_computed_force(runs):
     """Last period: every cylinder's IAE of the adaptive law < 0.4 × plain computed force (observed
     ≈ 0.1) and < 0.4 × the same law with Γ = 0 (observed ≈ 0.08) — the adaptation's own share —

@@ -173,6 +173,7 @@ def test_hdhsm7_short_drive_run():
     assert np.all(np.abs(log["volts"]) <= plant.hyd.input_range + 1e-12)
 
 
+@pytest.mark.slow
 def test_experiment_short(tmp_path):
     import json
     from hydro_control.experiments import available

@@ -18,7 +18,7 @@ from hydro_sim.camera import RgbdCamera
 
 from conftest import spin_until
 
-pytestmark = pytest.mark.timeout(180)
+pytestmark = [pytest.mark.dds, pytest.mark.timeout(180)]
 QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 NAMES = ["swing", "big_arm", "small_arm", "wrist", "gripper"]
 

@@ -16,7 +16,7 @@ from hydro_sim.plant import load_plant
 
 from conftest import spin_until
 
-pytestmark = pytest.mark.timeout(240)
+pytestmark = [pytest.mark.dds, pytest.mark.slow, pytest.mark.timeout(240)]
 QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
 
 

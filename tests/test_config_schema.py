@@ -322,6 +322,7 @@ def test_initial_pressures_of_the_platform_and_the_bench(tmp_path):
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
+@pytest.mark.dds
 def test_initial_pressures_are_the_first_published_state(launch, ros, tmp_path):
     node, executor = ros
     states = {}
@@ -340,6 +341,7 @@ def test_initial_pressures_are_the_first_published_state(launch, ros, tmp_path):
 
 
 # -- a node given a bad file ---------------------------------------------------------------------------------
+@pytest.mark.dds
 def test_plant_node_with_a_typo_exits_2_naming_key_and_suggestion(launch, tmp_path):
     path = robot_yaml(tmp_path, "hdhsm7", lambda d: d["hydraulics"]["actuators"]["D2"].update(aera_a=5.0))
     plant = launch("hydro_sim", "plant_node", "-p", f"robot:={path}")

@@ -25,6 +25,7 @@ QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
 # -- controller_node: the gains file ----------------------------------------------------------------
+@pytest.mark.dds
 @pytest.mark.parametrize("gains, key", [
     ("position_kp: 0.4\n  no_such_gain: 1.0\n", "no_such_gain"),
     ("position_kp: -3.0\n", "position_kp"),
@@ -48,6 +49,7 @@ def call(executor, client, request, timeout=20):
     return future.result()
 
 
+@pytest.mark.dds
 def test_gain_parameters_apply_a_valid_value_and_refuse_a_bad_one_with_the_reason(launch, ros):
     node, executor = ros
     ctrl = launch("hydro_control", "controller_node", "-p", "robot:=pbvs_arm5", "-p", "controller:=pid_position")
@@ -74,6 +76,7 @@ def test_gain_parameters_apply_a_valid_value_and_refuse_a_bad_one_with_the_reaso
 
 
 # -- controller_node: realtime, no reference -------------------------------------------------------
+@pytest.mark.dds
 def test_realtime_controller_without_reference_warns_and_commands_neutral(launch, ros):
     node, executor = ros
     commands = []
@@ -93,6 +96,8 @@ def test_realtime_controller_without_reference_warns_and_commands_neutral(launch
 
 
 # -- realtime: the trajectory node follows the plant's clock ---------------------------------------
+@pytest.mark.dds
+@pytest.mark.slow
 def test_realtime_trajectory_started_late_follows_the_plant_clock(launch, ros):
     """A realtime loop whose trajectory node starts 2 s after the plant: its references are stamped
     with the plant's steps (the first state s gets s and s + 1, each later state k gets k + 1) and
@@ -169,6 +174,7 @@ class FakePlant:
             self.k += 1
 
 
+@pytest.mark.dds
 def test_trajectory_node_follows_a_joint_trajectory_and_rejects_malformed_ones(launch, ros):
     node, executor = ros
     dt, robot = 1e-3, "hdhsm7"
@@ -232,6 +238,7 @@ def test_combined_controllers_read_every_default_gains_file():
     assert np.array_equal(a["k1"], calibrate(model)["k1"])       # calibrated, not the class's placeholder
 
 
+@pytest.mark.dds
 def test_trajectory_node_answers_each_state_with_the_next_reference_and_fills_what_is_still_needed(ros):
     """Lockstep (docs/topics.md) through the node's step host: the first state 0 gets the references
     of steps 0 and 1; a node whose reader matched late sees state 0, then 7 (states 1–6 went out
@@ -256,6 +263,7 @@ def test_trajectory_node_answers_each_state_with_the_next_reference_and_fills_wh
     traj.destroy_node()
 
 
+@pytest.mark.dds
 def test_lockstep_controller_answers_a_repeated_state_with_the_same_command(ros):
     """The plant re-sends state k while it waits for command k: the controller sends command k
     again — the same message, not a second update of its integrators — so a command the plant's
@@ -302,6 +310,7 @@ def test_lockstep_controller_answers_a_repeated_state_with_the_same_command(ros)
     ctrl.destroy_node()
 
 
+@pytest.mark.dds
 def test_trajectory_node_holds_the_last_reachable_pose_when_its_source_leaves_the_limits(ros):
     """platform3's T2 (z = 0.6 + 0.01·t) leaves the workspace after ~25 s: the node then holds the
     last pose whose legs (hydro_dynamics.parallel, computed here independently) are in range, at
@@ -354,6 +363,8 @@ def test_trajectory_node_holds_the_last_reachable_pose_when_its_source_leaves_th
             Parameter("target", value=[0.95, 0.0, 0.0])])
 
 
+@pytest.mark.dds
+@pytest.mark.slow
 def test_start_time_gain_parameters_apply_and_a_bad_one_stops_the_node_with_its_name(launch, ros):
     """-p gains.<name>:=… at start is the gain the controller uses (issue 21: it was ignored), checked
     as a run-time set is; a run-time set of a non-number is refused with the reason (issue 22: it

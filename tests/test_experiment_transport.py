@@ -17,6 +17,8 @@ pytestmark = pytest.mark.timeout(600)
 HYDRO = str(PREFIX / "bin" / "hydro")
 
 
+@pytest.mark.dds
+@pytest.mark.slow
 @pytest.mark.parametrize("variant, every, strategy, duration, trajectory, mismatch, sensors", [
     ("platform3-thesis-valves", 10, "computed_force+mccpm", 0.5, "T1", None, "ideal"),
     ("platform3", 1, "velocity", 0.3, "T1", None, "ideal"),
@@ -47,6 +49,8 @@ def test_dds_run_equals_the_in_process_run(variant, every, strategy, duration, t
         assert np.all(np.isnan(log_a["qd"])) and not np.array_equal(log_a["length"], log_a["length_true"])
 
 
+@pytest.mark.dds
+@pytest.mark.slow
 def test_cli_short_experiment_both_ways(tmp_path):
     """The command line: one run of the --short thesis-table45 selected by --only, in-process and
     --transport dds, writes the same metrics."""

@@ -24,6 +24,7 @@ def test_unknown_experiment_is_one_clear_line():
     assert run.returncode == 2 and "unknown experiment 'nope'" in run.stderr and "Traceback" not in run.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(available()))
 def test_short_experiment_from_the_command_line(name, tmp_path):
     run = subprocess.run([HYDRO, "experiment", name, "--short", "--out", str(tmp_path)], capture_output=True,
@@ -38,6 +39,7 @@ def test_short_experiment_from_the_command_line(name, tmp_path):
     assert tracking, [sorted(e) for e in runs]
 
 
+@pytest.mark.slow
 def test_only_matching_nothing_is_an_error_that_lists_the_runs(tmp_path):
     run = subprocess.run([HYDRO, "experiment", "thesis-table45", "--short", "--only", "platform9/*", "--out",
                           str(tmp_path)], capture_output=True, text=True, timeout=540)
@@ -54,6 +56,7 @@ def test_bad_mismatch_and_sensors_are_one_line_each(tmp_path):
     assert run.returncode == 2 and "does not take --mismatch" in run.stderr
 
 
+@pytest.mark.slow
 def test_realistic_short_table45_writes_series_and_says_which_claims_hold(tmp_path):
     """One --short run on the realistic rig: the table names the rig, says which claims hold, and
     the run's time series is beside metrics.json with the true, measured and desired lengths."""
@@ -76,6 +79,7 @@ def test_realistic_short_table45_writes_series_and_says_which_claims_hold(tmp_pa
     assert np.all(np.isnan(data[:, col["qd_1"]]))                  # no velocity sensor on the rig
 
 
+@pytest.mark.slow
 def test_calibrate_on_the_machine_writes_a_gains_file_the_registry_reads(tmp_path):
     """hydro calibrate: k1 identified on a machine whose valves pass 15 % less is the model's / 0.85
     (no-load velocity ∝ flow gain; 1 %), and the file is a valid gains file with every other gain."""

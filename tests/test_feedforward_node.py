@@ -11,7 +11,7 @@ from hydro_common.layout import REFERENCE
 
 from conftest import spin_until
 
-pytestmark = pytest.mark.timeout(120)
+pytestmark = [pytest.mark.dds, pytest.mark.timeout(120)]
 
 
 def reference_msg(matrix, labels=REFERENCE.labels, step=0):

@@ -36,6 +36,7 @@ def diagnostics(node, executor, name, seconds=5.0):
     return {}, None
 
 
+@pytest.mark.dds
 def test_a_flood_of_bad_commands_cannot_drown_the_log(launch, ros):
     """13.5: NaN commands as fast as this process can send them (≈ 30 kHz here) for 3 s against a
     realtime plant: the valves stay neutral, the log gets about one line per second (not one per
@@ -70,6 +71,8 @@ def test_a_flood_of_bad_commands_cannot_drown_the_log(launch, ros):
     assert plant.proc.poll() is None
 
 
+@pytest.mark.dds
+@pytest.mark.slow
 def test_parameters_answer_ros2_param_and_refuse_what_cannot_change(launch, ros):
     """13.4, through the parameter services `ros2 param` uses (`hydro param`): every parameter of the
     plant, the trajectory and the controller node has a value (dump lists initial_positions and
@@ -110,6 +113,8 @@ def test_parameters_answer_ros2_param_and_refuse_what_cannot_change(launch, ros)
         assert proc.proc.poll() is None
 
 
+@pytest.mark.dds
+@pytest.mark.slow
 def test_future_stamps_are_refused_and_headers_are_exact(launch, ros):
     """13.6: in realtime a command stamped from the future (t = 1e9) is rejected with the reason and
     the valves go to neutral, even while such commands keep arriving (they would defeat the
@@ -197,6 +202,7 @@ def test_deadline_schedule_restarts_after_a_pause_without_catching_up():
     assert s.overruns == overruns
 
 
+@pytest.mark.dds
 def test_realtime_plant_reports_its_schedule(launch):
     """The realtime plant with max_steps logs its rate line (deadline lateness, drift, overruns);
     the figures are `make bench`'s job — here only that they are there and sane."""
@@ -208,6 +214,8 @@ def test_realtime_plant_reports_its_schedule(launch):
 
 
 # -- 13.8 shutdown --------------------------------------------------------------------------------
+@pytest.mark.dds
+@pytest.mark.slow
 @pytest.mark.parametrize("package, executable, args", [
     ("hydro_sim", "plant_node", ("-p", "robot:=pbvs_arm5", "-p", "mode:=realtime")),
     ("hydro_control", "trajectory_node", ("-p", "robot:=pbvs_arm5", "-p", "mode:=realtime")),
@@ -262,6 +270,7 @@ def _numbered(i):
     return msg
 
 
+@pytest.mark.dds
 def test_command_readers_hold_a_bounded_number_of_messages(ros):
     """The plant's two command readers (hydro_common.node): the Inbox keeps at most ``maxlen``
     serialized messages (the newest), the PolledSubscription no more than its KEEP_LAST depth, and

@@ -244,6 +244,7 @@ def test_sensors_sample_every_step_whether_read_or_not():
     assert np.array_equal(m.measure().q, truths[-1].q)          # step 6's reading is step 5's state
 
 
+@pytest.mark.slow
 def test_hdhsm_tracking_ranking_supply_and_degradation_on_the_realistic_rig(tmp_path):
     """hdhsm-tracking --short, ideal and with --mismatch typical --sensors rig: backstepping keeps
     the smallest settled ρ on the revolute joints on both rigs (observed 3.4e-2 / 5.0e-2 rad per

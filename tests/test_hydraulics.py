@@ -93,6 +93,7 @@ def test_cavitation_conserves_oil_and_refills():
     assert abs(x_end - 0.09) < 1e-3 < max(xs) - 0.09                  # it moved out and came back
 
 
+@pytest.mark.slow
 def test_end_stops_hold_without_explosion():
     plant = bench(bench__spring=0.0)
     for volts in (15.0, -15.0):
@@ -232,6 +233,7 @@ def test_motor_speed_at_constant_opening():
     assert out.p_a[4] == pytest.approx(half, rel=5e-3) and out.p_b[4] == pytest.approx(half, rel=5e-3)   # observed 3.5e-4
 
 
+@pytest.mark.slow
 def test_port_relief_limits_pressure_and_keeps_the_power_balance():
     """Closed valve, a 9 kN push on the rod (p_A would settle at ~36 bar): with port reliefs cracking at
     30 bar, p_A stays within the relief's pressure rise above cracking, oil leaves to tank and the
@@ -292,6 +294,7 @@ def test_internal_leakage_feeds_the_other_chamber_and_creeps_at_the_closed_form(
     assert energy_in == pytest.approx(energy_out, rel=1e-5)                 # observed 1e-7
 
 
+@pytest.mark.slow
 def test_port_relief_flow_is_in_the_power_balance():
     """The relief of the test above, its flow counted: an 8 kN push (held by p_A ≈ 33 bar) against
     reliefs cracking at 30 bar; the piston yields 7 cm in 0.4 s (not into its stop) and the load's work

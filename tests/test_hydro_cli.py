@@ -40,6 +40,8 @@ def test_run_resolves_executables_through_the_ament_index():
     assert out.returncode == 1 and "no executable 'nope' in package 'hydro_sim' (found: camera_node, plant_node)" in out.stderr
 
 
+@pytest.mark.dds
+@pytest.mark.slow
 def test_record_info_play_echo(launch, ros, domain_id, tmp_path):
     node, executor = ros
     received = {}
@@ -138,6 +140,7 @@ def test_record_info_play_echo(launch, ros, domain_id, tmp_path):
         assert list(a.position) == list(b.position)
 
 
+@pytest.mark.dds
 def test_topic_pub_builds_messages_from_yaml(launch, ros, domain_id):
     node, executor = ros
     got = []
@@ -155,6 +158,8 @@ def test_topic_pub_builds_messages_from_yaml(launch, ros, domain_id):
     assert bad.returncode == 2 and "no field 'nope'" in bad.stderr
 
 
+@pytest.mark.dds
+@pytest.mark.slow
 def test_launch_stops_at_duration_records_and_leaves_no_orphans(tmp_path):
     logs = tmp_path / "logs"
     out = subprocess.run([HYDRO, "launch", str(REPO / "config/scenarios/bench_step.yaml"), "--duration", "0.5",
@@ -171,6 +176,8 @@ def test_launch_stops_at_duration_records_and_leaves_no_orphans(tmp_path):
     assert "| cylinder |" in report.stdout and (tmp_path / "report" / "run.png").stat().st_size > 0
 
 
+@pytest.mark.dds
+@pytest.mark.slow
 def test_launch_record_holds_every_topic_from_step_0_and_the_latched_description(launch, ros, tmp_path):
     """hydro launch --record starts the plant paused and resumes it once the recorder has matched
     every node's topics: the bag (read by the mcap library) has step 0 of the states and of the
@@ -217,6 +224,7 @@ def test_launch_record_holds_every_topic_from_step_0_and_the_latched_description
     assert player.wait_exit(30) == 0 and received == description
 
 
+@pytest.mark.dds
 def test_record_writes_what_had_arrived_when_it_was_stopped(launch, ros, tmp_path):
     """A burst the recorder cannot keep up with (900 messages published back to back, one callback
     per spin there), then Ctrl-C at once: every message that had reached it is still written — the
@@ -239,6 +247,7 @@ def test_record_writes_what_had_arrived_when_it_was_stopped(launch, ros, tmp_pat
     assert got == list(range(900)), (len(got), rec.log())
 
 
+@pytest.mark.dds
 def test_launch_reports_a_dying_required_node(tmp_path):
     scenario = tmp_path / "broken.yaml"
     scenario.write_text(yaml.safe_dump({"name": "broken", "nodes": [
@@ -280,6 +289,8 @@ def test_launch_files_refer_to_existing_executables_and_match_the_scenarios():
                 assert (REPO / "config/robots" / f"{robot}.yaml").is_file()
 
 
+@pytest.mark.dds
+@pytest.mark.slow
 def test_topic_hz_reports_the_publishing_rate(launch, domain_id):
     plant = launch("hydro_sim", "plant_node", "-p", "robot:=hydroid_bench", "-p", "mode:=realtime", "-p", "rate:=100.0")
     out = subprocess.run([HYDRO, "topic", "hz", "joint_states", "--count", "150"], capture_output=True, text=True,
@@ -289,6 +300,8 @@ def test_topic_hz_reports_the_publishing_rate(launch, domain_id):
     assert rates and 20.0 < rates[-1] < 150.0        # the node's 100 Hz timer (broad: shared machine)
 
 
+@pytest.mark.dds
+@pytest.mark.slow
 def test_sqlite3_storage_and_play_options(launch, ros, domain_id, tmp_path):
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
@@ -325,6 +338,7 @@ def test_sqlite3_storage_and_play_options(launch, ros, domain_id, tmp_path):
     assert len(clocks) == len(got)                                  # a /clock before every message
 
 
+@pytest.mark.dds
 @pytest.mark.parametrize("record", [False, True])
 def test_launch_stops_cleanly_on_sigterm(tmp_path, record):
     """`timeout`, a CI runner or systemd stop a launch with SIGTERM: the nodes are stopped and it
@@ -369,6 +383,8 @@ def test_view_refuses_what_it_cannot_show_with_one_line(tmp_path):
         scene_for("hydroid_bench")
 
 
+@pytest.mark.dds
+@pytest.mark.slow
 def test_realistic_rig_over_dds_recorded_and_reported_with_any_signal(tmp_path):
     """Issue 19: the four-process platform3 loop with the plant as a mismatched machine behind the
     thesis rig's sensors: the bag holds what the sensors measured (no velocities, no pressures)

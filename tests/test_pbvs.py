@@ -14,6 +14,8 @@ pytestmark = pytest.mark.timeout(600)
 KEYS = ("t", "q", "q_d", "volts", "p_a", "p_b", "estimate", "gripper", "goal", "distance")
 
 
+@pytest.mark.dds
+@pytest.mark.slow
 @pytest.mark.parametrize("drop", [0.0, 0.4])
 def test_dds_pbvs_loop_equals_the_in_process_loop(drop, tmp_path):
     overrides = {"camera": {"drop_probability": drop, "seed": 5}} if drop else None
@@ -64,6 +66,7 @@ def test_bspline_plan_is_smooth_where_the_baseline_is_not():
     assert jerk["baseline"] > 100 * jerk["bspline"], jerk
 
 
+@pytest.mark.slow
 def test_the_planner_experiment_writes_its_metrics_table_and_plots(tmp_path):
     """hydro experiment pbvs-wc1 --short: every (speed limit, motion, calibration, planner) run in
     metrics.json with the issue's keys, the table and the seed's figures; the B-spline plan's jerk
@@ -82,6 +85,8 @@ def test_the_planner_experiment_writes_its_metrics_table_and_plots(tmp_path):
     assert len(list(tmp_path.glob("*.png"))) == 8
 
 
+@pytest.mark.dds
+@pytest.mark.slow
 def test_realtime_pbvs_loop_approaches_the_target(launch, ros):
     """Realtime (plant at 200 Hz on the wall clock, a frame every 10 steps): the PBVS node answers
     each state with the next reference and the backstepping controller drives the gripper towards

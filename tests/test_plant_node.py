@@ -18,7 +18,7 @@ from hydro_common.paths import robots_directory
 
 from conftest import spin_until
 
-pytestmark = pytest.mark.timeout(180)
+pytestmark = [pytest.mark.dds, pytest.mark.timeout(180)]
 PUBLISHER = Path(__file__).parent / "nodes" / "command_publisher.py"
 QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -54,6 +54,7 @@ def bench_yaml(tmp_path):
     return path
 
 
+@pytest.mark.slow
 def test_constant_opening_gives_the_closed_form_velocity(launch, ros, tmp_path):
     node, executor = ros
     rec = Recorder(node)
@@ -85,6 +86,7 @@ def record_run(launch, ros, steps):
     return rec
 
 
+@pytest.mark.slow
 def test_lockstep_runs_are_identical(launch, ros):
     steps = 300
     first = record_run(launch, ros, steps)
@@ -181,6 +183,7 @@ def set_paused(node, executor, value: bool) -> None:
     assert future.result().results[0].successful
 
 
+@pytest.mark.slow
 def test_paused_lockstep_plant_holds_and_goes_on_where_it_stopped(launch, ros, tmp_path):
     """Started paused, the lockstep plant publishes nothing (while a controller waits); resumed it
     starts at step 0. Paused again for longer than lockstep_timeout it takes no step (and no

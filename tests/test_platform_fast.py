@@ -165,6 +165,7 @@ def test_external_leg_force_on_both_paths():
     assert np.abs(y_fast[:, :3] - y_free[:, :3]).max() > 1e-5        # the load did something
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fast", [True, False])
 def test_legs_driven_into_both_end_stops_stay_at_them(fast):
     """Full valve opening out, then in, then one leg against the others: each leg rests on its stop

@@ -150,6 +150,7 @@ def test_the_reported_case_a_copy_with_the_original_urdf_is_refused(tmp_path):
     assert load_robot(str(tmp_path / "hdhsm7.yaml")).model.inertias[3].mass == 500.0
 
 
+@pytest.mark.dds
 def test_the_plant_node_refuses_a_disagreeing_urdf_in_one_line(tmp_path):
     path = _copy(tmp_path, **{"urdf: hdhsm7.urdf": "urdf: my.urdf"})
     (tmp_path / "my.urdf").write_text((HDHSM7.parent / "hdhsm7.urdf").read_text())
@@ -164,6 +165,7 @@ def test_the_plant_node_refuses_a_disagreeing_urdf_in_one_line(tmp_path):
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
+@pytest.mark.dds
 def test_the_plant_node_runs_a_robot_by_path(launch, ros, tmp_path):
     """`plant_node --ros-args -p robot:=/tmp/…/my.yaml` with no URDF there: it starts and publishes,
     on robot_description, the URDF generated from that YAML (L3 at 650 kg), written beside it."""

@@ -31,7 +31,7 @@ from conftest import NodeProcess, node_executable
 from hydro_control.calibration import calibrate
 from hydro_control.experiments import thesis_table45 as X
 
-pytestmark = pytest.mark.timeout(900)
+pytestmark = [pytest.mark.netns, pytest.mark.dds, pytest.mark.slow, pytest.mark.timeout(900)]
 NODES = Path(__file__).parent / "nodes"
 _ids = itertools.count()
 

@@ -19,7 +19,7 @@ sys.path.insert(0, str(REPO / "tools"))
 from view_browser import ViewPage, changed_pixels, chromium, free_port, install_hint, wait_url  # noqa: E402
 
 HYDRO = Path(sys.executable).with_name("hydro")
-pytestmark = pytest.mark.skipif(chromium() is None, reason=install_hint())
+pytestmark = [pytest.mark.browser, pytest.mark.dds, pytest.mark.slow, pytest.mark.skipif(chromium() is None, reason=install_hint())]
 
 
 def bag_values(bag: Path) -> dict:
