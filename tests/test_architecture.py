@@ -30,10 +30,6 @@ MAX_LINES = 450
 PENDING_ISSUE_20 = {
     "hydro_common/hydro_common/node.py",            # 11 imports inside functions (the step host's rewrite)
     "hydro_control/hydro_control/runner.py",        # 9 imports inside functions (the step host's rewrite)
-    # their imports are hoisted in the working tree, inside another engineer's edits not yet committed:
-    # remove these four with that commit
-    "hydro_control/hydro_control/experiments/adaptive.py", "hydro_control/hydro_control/experiments/hdhsm_tracking.py",
-    "hydro_control/hydro_control/experiments/hydroid_pid.py", "hydro_control/hydro_control/experiments/thesis_table45.py",
 }
 PACKAGES = sorted(p.name for p in SRC.iterdir() if (p / "package.xml").is_file())
 ALLOWED = {

@@ -31,7 +31,17 @@ import time
 
 import numpy as np
 
+from hydro_common.plotting import pyplot
+from hydro_sim.model import load_model, variant_description
+from hydro_sim.plant import load_plant
+
 from . import progress, write_series
+from ..adaptive import plant_friction_parameters
+from ..calibration import calibrate
+from ..computed_force import PlatformFeedforward
+from ..metrics import tracking_metrics
+from ..registry import make_controller, read_gains, resolve_gains
+from ..runner import run_closed_loop
 
 NAME = "adaptive"
 DESCRIPTION = "thesis ch. 6: adaptive computed force on platform3 with unknown leg friction; estimates vs truth, IAE before/after"
@@ -58,14 +68,25 @@ LABELS = {"computed_force": "computed force (2.60, calibrated k1, k2; rigid F_ff
 def make_plant(friction=None, q0=Q0, name="platform3-friction"):
     """platform3 from its YAML with every leg's actuator friction set to ``friction`` (default
     FRICTION); friction=False: platform3 as it stands."""
-    from hydro_sim.plant import load_plant, variant_description
+    return load_plant(plant_description(friction, name), initial=q0)
+
+
+def make_model(friction=None, q0=Q0, name="platform3-friction"):
+    """The model of :func:`make_plant`'s plant (hydro_sim.model.load_model): what the controllers,
+    the calibration and the feedforward get."""
+    return load_model(plant_description(friction, name), initial=q0)
+
+
+def plant_description(friction=None, name="platform3-friction"):
+    """The robot argument of :func:`make_plant`: "platform3", or its (path, description) with the
+    legs' friction set."""
 
     if friction is False:
-        return load_plant("platform3", initial=q0)
+        return "platform3"
 
     def set_friction(leg, spec):
         spec["friction"] = dict(FRICTION if friction is None else friction)
-    return load_plant(variant_description("platform3", set_friction, name), initial=q0)
+    return variant_description("platform3", set_friction, name)
 
 
 def multisine(components=MULTISINE, q0=Q0):
@@ -110,11 +131,6 @@ def window_iae(log, t0, t1):
 
 def run_one(key, duration, model, calibration, gains=None, plant=None, every=1):
     """One closed-loop run of RUNS[key] (gains overriding) → (metrics dict, log, recorder)."""
-    from ..adaptive import plant_friction_parameters
-    from ..computed_force import PlatformFeedforward
-    from ..metrics import tracking_metrics
-    from ..registry import make_controller, read_gains, resolve_gains
-    from ..runner import run_closed_loop
 
     name, overrides = RUNS[key]
     plant = plant if plant is not None else make_plant()
@@ -152,12 +168,11 @@ def run_one(key, duration, model, calibration, gains=None, plant=None, every=1):
 
 
 def run(out: pathlib.Path, short: bool = False) -> list[dict]:
-    from ..calibration import calibrate
 
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     duration = SHORT_DURATION if short else DURATION
-    model = make_plant()
+    model = make_model()
     cal = calibrate(model)
     runs, logs, recs = [], {}, {}
     for i, key in enumerate(CONTROLLERS):
@@ -206,7 +221,6 @@ def table(runs, duration) -> str:
 
 
 def plots(out, logs, recs, runs):
-    from hydro_common.plotting import pyplot       # Agg, imported only here
     plt = pyplot()
     rec = recs["adaptive_computed_force"]
     truth = np.asarray([r for r in runs if r["run"] == "adaptive_computed_force"][0]["true_theta"])

@@ -29,8 +29,23 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
+
+from hydro_common.plotting import pyplot
+from hydro_dynamics.feedforward import load_feedforward
+from hydro_dynamics.robot import load_robot
+from hydro_dynamics.trajectory import drive_trajectory
+from hydro_sim.mismatch import describe, machine_description, parse
+from hydro_sim.model import load_model
+from hydro_sim.plant import load_plant
+from hydro_sim.sensors import joint_kinds, Machine
 
 from . import progress, write_series
+from ..backstepping import BacksteppingController, load_gains
+from ..calibration import calibrate
+from ..metrics import tracking_metrics
+from ..registry import controller_class, make_controller, read_gains, resolve_gains
+from ..runner import run_closed_loop
 
 NAME = "hdhsm-tracking"
 DESCRIPTION = "hdhsm7 + 3 t load on the seed-000 drives: PID, computed force + NERM, backstepping, ideal actuator"
@@ -41,7 +56,6 @@ DRIVES = "seed000"
 # -- reference ---------------------------------------------------------------------------------------
 def drive_reference(robot, t):
     """(4, nq) rows q_d, q̇_d, q̈_d, q⃛_d of the seed-000 drives at time t (scalar)."""
-    from hydro_dynamics.trajectory import drive_trajectory
     q, qd, qdd = (a[0] for a in drive_trajectory(robot, DRIVES, np.array([t])))
     return np.vstack([q, qd, qdd, drive_jerk(robot, t, q, qd, qdd)])
 
@@ -74,18 +88,14 @@ def drive_jerk(robot, t, q, qd, qdd):
 
 # -- runs -----------------------------------------------------------------------------------------------
 def _backstepping(model, dt, calibration=None):
-    from ..backstepping import BacksteppingController, load_gains
     return BacksteppingController(model, load_gains(ROBOT), dt=dt), None
 
 
 def _pid(model, dt, calibration=None):
-    from ..registry import make_controller
     return make_controller("pid_position", model, dt=dt), None
 
 
 def _computed_force(model, dt, calibration=None):
-    from hydro_dynamics.feedforward import load_feedforward
-    from ..registry import controller_class, read_gains, resolve_gains
     gains = resolve_gains(read_gains("computed_force", None, ROBOT), model, calibration)
     return controller_class("computed_force")(model, gains, dt), load_feedforward(ROBOT, "nerm").compute
 
@@ -109,7 +119,6 @@ def ideal_actuator_run(robot, t_end: float, dt: float = 1e-3, omega: float = 0.0
     hold 1e-4 over 6 s in double precision; the stabiliser's torque stays a vanishing fraction of the
     feedforward (returned), so the drives are still reproduced by the inverse-dynamics torques.
     Returns (t, q, q_d, q̇, max |τ_stab| / max |τ_ff| per joint)."""
-    import pinocchio as pin
     model, data = robot.model, robot.model.createData()
     n = robot.nq
     peak_ff, peak_fb = np.zeros(n), np.zeros(n)
@@ -151,13 +160,7 @@ def closed_loop_run(name: str, t_end: float, dt: float = 1e-3, mismatch=None, se
     """One controller of :data:`CONTROLLERS` on the hdhsm7 machine (the plant with ``mismatch``,
     behind its ``sensors``), the controller on the nominal model; returns (metrics, log). Metrics
     are of the machine's true joints; the supply pressure (the pump's line) is logged as ``p_supply``."""
-    from hydro_sim.mismatch import describe, machine_description, parse
-    from hydro_sim.plant import load_plant
-    from hydro_sim.sensors import Machine
-    from ..calibration import calibrate
-    from ..metrics import tracking_metrics
-    from ..runner import run_closed_loop
-    model = load_plant(ROBOT, dt=dt)
+    model = load_model(ROBOT, dt=dt)
     machine_desc = machine_description(ROBOT, mismatch)
     machine = Machine(load_plant(machine_desc, dt=dt), sensors, seed, description=machine_desc[1])
     calibration = calibrate(model, machine=machine_desc, sensors=sensors) if name == "computed_force" else None
@@ -174,7 +177,6 @@ def closed_loop_run(name: str, t_end: float, dt: float = 1e-3, mismatch=None, se
                           monitor=lambda plant: supply.append(plant.supply_pressure()), model=model)
     wall = time.perf_counter() - start
     log["p_supply"] = np.array(supply)
-    from hydro_sim.sensors import joint_kinds
     met = tracking_metrics(log["t"], log["q_true"], log["q_ref"], log["qd_true"], log["volts"], model.hyd.input_range,
                            kinds=joint_kinds(model), settle=min(1.0, 0.2 * t_end))
     met["saturation_time"] = [float(s * t_end) for s in met["saturation_fraction"]]
@@ -191,8 +193,6 @@ def run(out: Path, short: bool = False, mismatch=None, sensors: str | None = Non
     rig for the closed-loop runs (``--mismatch typical --sensors rig``)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    from hydro_dynamics.robot import load_robot
-    from ..metrics import tracking_metrics
     t_end = 1.0 if short else float(load_robot(ROBOT).description["drives"][DRIVES]["duration"])
     runs, logs = [], {}
     robot = load_robot(ROBOT)
@@ -246,7 +246,6 @@ def table(runs) -> str:
 
 
 def _plots(out: Path, logs: dict, joints) -> None:
-    from hydro_common.plotting import pyplot
     plt = pyplot()
     for name, (t, q, q_ref) in logs.items():
         fig, axes = plt.subplots(len(joints), 1, figsize=(7, 1.6 * len(joints)), sharex=True)

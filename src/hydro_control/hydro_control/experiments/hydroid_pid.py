@@ -25,10 +25,14 @@ import time
 
 import numpy as np
 
+from hydro_common.plotting import pyplot
+from hydro_sim.plant import load_plant
+
 from ..metrics import tracking_metrics
 from ..pid import PIDForce, PIDPosition, load_gains
 from ..runner import run_closed_loop
 from . import progress, write_series
+from ..tuning import pid_from_ultimate, relay_experiment
 
 NAME = "hydroid-pid"
 DESCRIPTION = "seed 002: PID position (20 mm step) and force control on the HYDROïD bench, seed gains vs relay-tuned"
@@ -47,7 +51,6 @@ SEED = {
 
 
 def make_plant():
-    from hydro_sim.plant import load_plant
     return load_plant(ROBOT, dt=DT)
 
 
@@ -87,7 +90,7 @@ def _force(plant, log):
 def run_position(label, gains, step, duration, plant=None):
     plant = plant or make_plant()
     x0 = float(plant.y[0])
-    ctrl = PIDPosition(plant, gains, dt=DT)
+    ctrl = PIDPosition(plant.model, gains, dt=DT)
 
     def reference(t):
         return np.array([[x0 + (step if t >= T_STEP else 0.0)], [0.0], [0.0]])
@@ -115,7 +118,7 @@ def run_force(label, gains, reference_kind, duration, plant=None):
         # from the start force, peak rate 2π·0.25·5 ≈ 7.9 N/s ≈ 4 V (the valve gives ≈ 30 N/s at 15 V)
         target = lambda t: f0 + 5.0 * np.sin(2 * np.pi * 0.25 * t)   # noqa: E731
         trajectory = f"force sine {f0:g} ± 5 N, 0.25 Hz"
-    ctrl = PIDForce(plant, gains, dt=DT, target=target)
+    ctrl = PIDForce(plant.model, gains, dt=DT, target=target)
     hold = np.array([[x0], [0.0], [0.0]])
     start = time.perf_counter()
     log = run_closed_loop(plant, ctrl, lambda t: hold, int(round(duration / DT)))
@@ -141,7 +144,7 @@ def run_switch(duration, plant=None):
     x0 = float(plant.y[0])
     gains = {**load_gains("pid_position_bench"), **{k: v for k, v in load_gains("pid_force").items()
                                                     if k.startswith("force_")}}
-    ctrl = PIDPosition(plant, gains, dt=DT)
+    ctrl = PIDPosition(plant.model, gains, dt=DT)
     t_switch = 0.6 * duration
     ref = np.array([[x0 + 0.02], [0.0], [0.0]])
     steps = int(round(duration / DT))
@@ -172,7 +175,6 @@ def _plain(gains):
 
 
 def run(out: pathlib.Path, short: bool = False) -> list[dict]:
-    from ..tuning import pid_from_ultimate, relay_experiment
 
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -274,7 +276,6 @@ def table(runs, short=False) -> str:
 
 
 def plots(out, logs, relays):
-    from hydro_common.plotting import pyplot
     plt = pyplot()
 
     fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=False)

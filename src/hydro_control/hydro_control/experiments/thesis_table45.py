@@ -26,13 +26,24 @@ text; only Table 4.5(b) (velocity + MCCPM vs velocity + computed force + MCCPM) 
 """
 from __future__ import annotations
 
+import fnmatch
 import json
 import pathlib
 import time
 
 import numpy as np
 
+from hydro_common.plotting import pyplot
+from hydro_dynamics.parallel import platform_trajectory
+from hydro_sim.mismatch import describe, machine_description, parse
+from hydro_sim.model import load_model, variant_description
+from hydro_sim.plant import load_plant
+
 from . import progress, write_series
+from ..calibration import calibrate, comparison_table
+from ..metrics import tracking_metrics
+from ..registry import model_name, read_gains, resolve_gains
+from ..runner import load_machine, run_in_process, RunSpec
 
 NAME = "thesis-table45"
 DESCRIPTION = "seed 001 Table 4.5: velocity / computed force / MCCPM on platform3 (38.5 kg), T1–T4, IAE per cylinder"
@@ -71,12 +82,16 @@ CONTOUR_WINDOW = 0.3                # s: the desired-path search window of the c
 # -- plants -----------------------------------------------------------------------------------------
 def make_plant(variant: str = "platform3", q0=(0.65, 0.0, 0.0), valve_scale: float | None = None):
     """platform3 from its YAML, or with every leg's valve rated flow × valve_scale."""
-    from hydro_sim.plant import load_plant
     return load_plant(robot_argument(variant, valve_scale), initial=q0)
 
 
+def make_model(variant: str = "platform3", q0=(0.65, 0.0, 0.0), valve_scale: float | None = None):
+    """The nominal model of :func:`make_plant`'s plant (hydro_sim.model.load_model): what the
+    controllers, the calibration's grid and the metrics get."""
+    return load_model(robot_argument(variant, valve_scale), initial=q0)
+
+
 def reference_function(name: str):
-    from hydro_dynamics.parallel import platform_trajectory
 
     def ref(t):
         return np.vstack([r[0] for r in platform_trajectory(name, t)])
@@ -107,7 +122,6 @@ def contour_distance(actual, desired, dt, window=CONTOUR_WINDOW):
 # -- one run --------------------------------------------------------------------------------------
 def robot_argument(variant: str = "platform3", valve_scale: float | None = None):
     """The RunSpec ``robot`` of a plant variant: the name, or the (path, description) pair."""
-    from hydro_sim.plant import variant_description
     if valve_scale is None:
         return "platform3"
 
@@ -118,7 +132,6 @@ def robot_argument(variant: str = "platform3", valve_scale: float | None = None)
 
 def machine_of(variant="platform3", valve_scale=None, mismatch=None):
     """(path, description) of the machine of a plant variant: the variant with ``mismatch`` applied."""
-    from hydro_sim.mismatch import machine_description
     return machine_description(robot_argument(variant, valve_scale) if valve_scale is not None else variant, mismatch)
 
 
@@ -127,12 +140,9 @@ def run_spec(strategy, trajectory, every, duration, variant="platform3", valve_s
     """The :class:`hydro_control.runner.RunSpec` of one run: the strategy's gains files with k1, k2
     from ``calibration`` (identified on the machine: the plant variant with ``mismatch``, through its
     ``sensors``), from rest at the reference's start."""
-    from ..calibration import calibrate
-    from ..registry import model_name, read_gains, resolve_gains
-    from ..runner import RunSpec
 
     q0 = reference_function(trajectory)(0.0)[0]
-    model = model if model is not None else make_plant(variant, q0, valve_scale)
+    model = model if model is not None else make_model(variant, q0, valve_scale)
     if calibration is None:
         calibration = calibrate(model, machine=machine_of(variant, valve_scale, mismatch), sensors=sensors)
     gains = resolve_gains(read_gains(strategy, None, model_name(model)), model, calibration)
@@ -147,12 +157,10 @@ def run_one(strategy, trajectory, every, duration, variant="platform3", valve_sc
     """One run (metrics, log). ``transport(spec, plant, model) -> log``: in-process by default
     (:func:`hydro_control.runner.run_in_process`); ``hydro experiment --transport dds`` passes the
     four-process one (hydro_bringup.transport.run_dds)."""
-    from ..metrics import tracking_metrics
-    from ..runner import load_machine, run_in_process
 
     ref = reference_function(trajectory)
     q0 = ref(0.0)[0]
-    model = model if model is not None else make_plant(variant, q0, valve_scale)
+    model = model if model is not None else make_model(variant, q0, valve_scale)
     spec = run_spec(strategy, trajectory, every, duration, variant, valve_scale, calibration, model,
                     mismatch=mismatch, sensors=sensors, seed=seed)
     machine = load_machine(spec) if transport is None else None
@@ -165,7 +173,6 @@ def run_one(strategy, trajectory, every, duration, variant="platform3", valve_sc
     m = tracking_metrics(log["t"], log["length_true"], log["length_ref"], rates, log["volts"], model.hyd.input_range,
                          kinds=["prismatic"] * 3)
     contour = contour_distance(log["length_true"], log["length_ref"], model.dt)
-    from hydro_sim.mismatch import describe, parse
     run = {"controller": strategy, "trajectory": trajectory, "plant": variant, "disturbance": spec.disturbance,
            "mismatch": describe(parse(mismatch)), "sensors": sensors or "ideal", "seed": int(seed),
            "control_period_ms": every * model.dt * 1e3, "duration_s": duration,
@@ -194,22 +201,20 @@ def run(out: pathlib.Path, short: bool = False, transport=None, only: str | None
     platform3.yaml, e.g. ``rig``): the realistic rig — the machine differs from the model the
     controllers get, k1/k2 are calibrated on the machine through its sensors, the metrics are of
     the machine's true lengths. Each run's time series goes to ``out/series/<label>.csv``."""
-    import fnmatch
 
-    from ..calibration import calibrate, comparison_table
 
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     sensors = sensors or "ideal"
     duration = SHORT_DURATION if short else DURATION
     trajectories = ("T1",) if short else TRAJECTORIES
-    base = make_plant("platform3")
+    base = make_model("platform3")
     # the variant is a design of the model (valves sized so the nominal k1 is the rig's), so its
     # scale comes from the nominal calibration; the gains then come from the machine's
     scale = float(np.mean(calibrate(base)["k1"])) / 1000.0 / THESIS_K1_MM      # our k1 / the rig's (V/(mm/s))
     models = {}
     for variant, vs in (("platform3", None), ("platform3-thesis-valves", scale)):
-        model = base if vs is None else make_plant(variant, valve_scale=vs)
+        model = base if vs is None else make_model(variant, valve_scale=vs)
         models[variant] = (model, calibrate(model, machine=machine_of(variant, vs, mismatch), sensors=sensors), vs)
     cal_tables = {v: comparison_table(m[1]) for v, m in models.items()}
     plan = [(v, tr, every, strat) for v in models for tr in trajectories for every in (10, 1) for strat in STRATEGIES]
@@ -294,7 +299,6 @@ def claims(runs) -> list[str]:
 
 
 def plots(out, logs, trajectories):
-    from hydro_common.plotting import pyplot       # Agg, imported only here
     plt = pyplot()
     for variant in sorted({k[0] for k in logs}):
         for traj in trajectories:
