@@ -114,18 +114,22 @@ def test_parameters_answer_ros2_param_and_refuse_what_cannot_change(launch, ros)
 
 
 @pytest.mark.dds
-@pytest.mark.slow
 def test_future_stamps_are_refused_and_headers_are_exact(launch, ros):
     """13.6: in realtime a command stamped from the future (t = 1e9) is rejected with the reason and
     the valves go to neutral, even while such commands keep arriving (they would defeat the
-    sim-time half of the watchdog); the joint_states header of step k is exactly k·1 ms."""
+    sim-time half of the watchdog); the joint_states header of step k is exactly k·1 ms.
+
+    The valid commands carry the plant's time as last received (a fixed t = 0 was older than the
+    watchdog once the plant had run 0.5 s before the test's publisher matched: stale, neutral, a
+    failure that depended on how fast the machine was); each outcome must show within 2 s of the
+    plant's own (simulated) time."""
     from sensor_msgs.msg import JointState
     node, executor = ros
     states, stamps = {}, {}
 
     def on_state(m):
-        (step, _), values = HYDRAULICS.read(m)
-        states[step] = HYDRAULICS.rows_by_name(values)
+        (step, t), values = HYDRAULICS.read(m)
+        states[step] = (t, HYDRAULICS.rows_by_name(values))
 
     def on_js(m):
         stamps[len(stamps)] = (m.header.stamp.sec, m.header.stamp.nanosec)
@@ -134,17 +138,30 @@ def test_future_stamps_are_refused_and_headers_are_exact(launch, ros):
     node.create_subscription(JointState, "joint_states", on_js, QOS)
     plant = launch("hydro_sim", "plant_node", "-p", "robot:=pbvs_arm5", "-p", "mode:=realtime", "-p", "watchdog:=0.5")
     pub = node.create_publisher(Float64MultiArray, "valve_command", QOS)
-    assert spin_until(executor, lambda: len(states) > 5 and pub.get_subscription_count() > 0, 30), plant.log()
+    assert spin_until(executor, lambda: len(states) > 5 and pub.get_subscription_count() > 0, 120), plant.log()
 
-    def command(t):
-        msg = nan_command(5, max(states), t)
+    def command(future):
+        step = max(states)
+        msg = nan_command(5, step, states[step][0] + (1e9 if future else 0.0))
         msg.data = list(msg.data[:2]) + [5.0] * 5
         return msg
+
+    def spool():
+        return states[max(states)][1]["spool"]
+
+    def within_plant_steps(predicate, steps=2000, what=""):
+        """Spin (publishing) until predicate() holds; fail once the plant has run `steps` more steps
+        (its simulated time) without it. The wall-clock bound is a hang guard only."""
+        first, hang_guard = max(states), time.monotonic() + 120
+        while not predicate():
+            assert max(states) - first < steps, f"not within {steps} plant steps: {what}\n{plant.log()}"
+            assert time.monotonic() < hang_guard, f"hang guard: {what}\n{plant.log()}"
+            executor.spin_once(timeout_sec=0.01)
+
     # a valid one opens the valves
-    assert spin_until(executor, lambda: pub.publish(command(0.0)) or np.all(states[max(states)]["spool"] > 0.3), 10)
+    within_plant_steps(lambda: pub.publish(command(False)) or np.all(spool() > 0.3), what="valves open")
     # from the future, repeatedly: refused, neutral
-    assert spin_until(executor, lambda: pub.publish(command(1e9)) or np.all(np.abs(states[max(states)]["spool"]) < 0.05),
-                      10), plant.log()
+    within_plant_steps(lambda: pub.publish(command(True)) or np.all(np.abs(spool()) < 0.05), what="neutral")
     assert "is from the future" in plant.log()
     # every header is k ms exactly (the subscription saw the steps from some k0 on, in order)
     seen = sorted(stamps.values())

@@ -227,8 +227,9 @@ def test_launch_record_holds_every_topic_from_step_0_and_the_latched_description
 @pytest.mark.dds
 def test_record_writes_what_had_arrived_when_it_was_stopped(launch, ros, tmp_path):
     """A burst the recorder cannot keep up with (900 messages published back to back, one callback
-    per spin there), then Ctrl-C at once: every message that had reached it is still written — the
-    recorder drains its readers before it closes the bag (it used to drop what was still queued)."""
+    per spin there), then Ctrl-C as soon as all have reached its reader: every message that had
+    reached it is still written — the recorder drains its readers before it closes the bag (it used
+    to drop what was still queued)."""
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
     node, executor = ros
@@ -240,6 +241,10 @@ def test_record_writes_what_had_arrived_when_it_was_stopped(launch, ros, tmp_pat
     spin_until(executor, lambda: False, 0.5)                         # the readers' side of the match
     for i in range(900):
         pub.publish(Float64MultiArray(data=[float(i)]))
+    # every message reached the recorder's reader (acknowledged: reliable, depth 1000) before Ctrl-C;
+    # stopping right after publishing left how many had arrived to the machine's speed (88 once)
+    from rclpy.duration import Duration
+    assert pub.wait_for_all_acked(Duration(seconds=120)), "hang guard: the recorder acknowledged not all 900"
     rec.stop(timeout=30)
     assert rec.proc.returncode == 0, rec.log()
     with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
