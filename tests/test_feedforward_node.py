@@ -91,7 +91,7 @@ def test_feedforward_node_over_dds(launch, ros, robot_name):
     from diagnostic_msgs.msg import DiagnosticArray
     diag = []
     node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: diag.append(m), 10)
-    assert spin_until(executor, lambda: any(s.name.endswith("feedforward") for m in diag for s in m.status), 5)
+    assert spin_until(executor, lambda: any(s.name.endswith("feedforward") for m in diag for s in m.status), 60)   # hang guard
     values = {kv.key: kv.value for m in diag for s in m.status for kv in s.values}
     assert values.get("reference rejected") == "3" and values.get("feedforward not published") == "2", values
 

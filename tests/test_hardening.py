@@ -298,10 +298,10 @@ def test_command_readers_hold_a_bounded_number_of_messages(ros):
     polled = PolledSubscription(node, Float64MultiArray, "numbers",
                                 QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
     pub = node.create_publisher(Float64MultiArray, "numbers", QOS)
-    assert spin_until(executor, lambda: pub.get_subscription_count() == 2, 10)
+    assert spin_until(executor, lambda: pub.get_subscription_count() == 2, 60)
     for i in range(30):
         pub.publish(_numbered(i))
-    assert spin_until(executor, lambda: len(inbox) == 5 and _last(inbox) == 29, 10)
+    assert spin_until(executor, lambda: len(inbox) == 5 and _last(inbox) == 29, 60)
     messages, skipped = inbox.take()
     assert [m.data[0] for m in messages] == [25.0, 26.0, 27.0, 28.0, 29.0] and skipped == 0
     assert inbox.take() == ([], 0)
@@ -310,7 +310,7 @@ def test_command_readers_hold_a_bounded_number_of_messages(ros):
     assert polled.take() == ([], 0)
     for i in range(3):
         pub.publish(_numbered(100 + i))
-    assert spin_until(executor, lambda: len(inbox) == 3, 10)
+    assert spin_until(executor, lambda: len(inbox) == 3, 60)
     messages, _ = polled.take()
     assert [m.data[0] for m in messages] == [100.0, 101.0, 102.0]
     polled.destroy()

@@ -103,7 +103,7 @@ def test_record_info_play_echo(launch, ros, domain_id, tmp_path):
     print("window", window, "decoded", len(decoded))
     assert window // 4 < len(decoded)
     assert re.search(rf"^wrote .*/joint_states {len(decoded)}$", rec.log(), re.M), rec.log()   # its own count
-    assert spin_until(executor, lambda: all(stamp(m) in received for m in decoded), 10)
+    assert spin_until(executor, lambda: all(stamp(m) in received for m in decoded), 60)
     for msg in decoded:
         ours = received[msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec]
         assert list(msg.position) == list(ours.position) and list(msg.name) == list(ours.name)

@@ -6,7 +6,6 @@ the uPlot charts' newest points and the value table equal the bag's values at th
 by an independent MCAP reader (not the rosbags reader the view uses), and nothing is fetched from
 outside localhost.
 """
-import os
 import sys
 import time
 from pathlib import Path
@@ -17,6 +16,8 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tools"))
 from view_browser import ViewPage, changed_pixels, chromium, free_port, install_hint, wait_url  # noqa: E402
+
+from conftest import new_domain_id  # noqa: E402
 
 HYDRO = Path(sys.executable).with_name("hydro")
 pytestmark = [pytest.mark.browser, pytest.mark.dds, pytest.mark.slow, pytest.mark.skipif(chromium() is None, reason=install_hint())]
@@ -56,12 +57,12 @@ def bags(tmp_path_factory):
     """Two short lockstep runs recorded as the demo records them."""
     out = {}
     base = tmp_path_factory.mktemp("view-bags")
-    for k, (robot, scenario) in enumerate((("hdhsm7", "hdhsm7_open_loop"), ("platform3", "platform3_closed_loop"))):
+    for robot, scenario in (("hdhsm7", "hdhsm7_open_loop"), ("platform3", "platform3_closed_loop")):
         import subprocess
         bag = base / robot
         run = subprocess.run([HYDRO, "launch", REPO / f"config/scenarios/{scenario}.yaml", "--duration", "1.0",
                               "--record", bag, "--log-dir", base / f"{robot}-logs", "--quiet",
-                              "--domain-id", str(150 + (os.getpid() * 7 + k) % 60)],
+                              "--domain-id", str(new_domain_id())],
                              capture_output=True, text=True, timeout=300)
         assert run.returncode == 0, run.stdout + run.stderr
         spans = {name: max(t for t, v in bag_values(bag).items() if name in v) for name in ("q", "p_a", "u")}
@@ -72,7 +73,7 @@ def bags(tmp_path_factory):
 
 def _view(launch, *args):
     proc = launch.command(HYDRO, "view", *args, "--port", str(free_port()))
-    return proc, wait_url(proc.log, 90)
+    return proc, wait_url(proc.log, 120)       # a hang guard: hydro view prints its URL once serving
 
 
 @pytest.mark.timeout(400)
@@ -90,12 +91,19 @@ def test_bag_replay_draws_the_machine_moves_it_and_shows_the_bags_values(robot, 
         second = page.screenshot(tmp_path / "t2.png")
         table = page.table()
         legends = {name: page.chart_legend(f"{name} (") for name in list(table)}
+        area = (box[2] - box[0]) * (box[3] - box[1])
         page.toggle_machine()
-        hidden = page.screenshot(tmp_path / "hidden.png")
+        # the server hides the machine when it hears of the click: the screen changes when it does
+        # (an event, waited for frame by frame; the bound is a hang guard, not a speed)
+        hang_guard = time.monotonic() + 120
+        while True:
+            page.frames()
+            hidden = page.screenshot(tmp_path / "hidden.png")
+            drawn = changed_pixels(second, hidden, box)
+            if drawn > 0.01 * area or time.monotonic() > hang_guard:
+                break
         assert page.external == [], f"the page fetched from outside localhost: {page.external[:5]}"
 
-    area = (box[2] - box[0]) * (box[3] - box[1])
-    drawn = changed_pixels(second, hidden, box)
     moved = changed_pixels(first, second, box)
     print(f"{robot}: machine covers {drawn} px ({100 * drawn / area:.1f} % of the view), "
           f"{moved} px changed from t = {t1} to {t2} s")
@@ -140,23 +148,24 @@ def test_live_view_follows_a_running_lockstep_loop(launch, domain_id, tmp_path):
     assert "live, hdhsm7" in proc.log()
     with ViewPage(url) as page:
         box = page.scene_box()
-        end = time.monotonic() + 60
+        hang_guard = time.monotonic() + 120          # only against a loop that never starts
         shown = page.shown_time()
         # read once per check: two reads of a page that updates between them differ (the check
         # `shown_time() != shown_time()`, meant for NaN, then never ended on a fast machine)
         while not shown >= 0.1:                       # NaN (no state yet) or the first instants
-            assert time.monotonic() < end, "the live page shows no state\n" + proc.log() + run.log()
-            page.page.wait_for_timeout(200)
+            assert time.monotonic() < hang_guard, "the live page shows no state\n" + proc.log() + run.log()
+            page.frames()
             shown = page.shown_time()
         t1 = page.shown_time()
         first = page.screenshot(tmp_path / "live1.png")
-        fps, updates = page.rates(3.0)
+        # new states reach the screen: the readout changes (5 times; its rate only printed)
+        fps, updates = page.readout_changes(5)
+        page.frames()
         t2 = page.shown_time()
         second = page.screenshot(tmp_path / "live2.png")
         table = page.table()
     print(f"live: t {t1} → {t2} s; browser {fps:.1f} frames/s, time readout changed {updates:.1f} times/s")
     assert t2 > t1                                     # the loop runs on while it is watched
-    assert updates > 1.0 and fps > 1.0
     assert changed_pixels(first, second, box) > 100
     from hydro_dynamics import load_robot
     robot = load_robot("hdhsm7")

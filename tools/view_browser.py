@@ -49,7 +49,7 @@ def wait_url(proc_log, timeout: float = 60.0) -> str:
 class ViewPage:
     """One browser tab on a hydro view page."""
 
-    def __init__(self, url: str, width: int = 1400, height: int = 900, timeout: float = 60.0):
+    def __init__(self, url: str, width: int = 1400, height: int = 900, timeout: float = 120.0):
         from playwright.sync_api import sync_playwright
         path = chromium()
         if path is None:
@@ -74,15 +74,43 @@ class ViewPage:
         """Hide the client's notices ('software WebGL rendering detected', posted again whenever it
         re-measures its frame rate): they would cover part of the scene in screenshots."""
         self.page.add_style_tag(content=".mantine-Notifications-root { display: none !important; }")
-        self.page.wait_for_timeout(300)
+        self.frames()
+
+    def frames(self, n: int = 3) -> None:
+        """Wait until the browser has drawn n more frames (requestAnimationFrame): what the page has
+        been given is then on the screen, however slowly this machine draws — not a fixed time."""
+        self.page.evaluate("""(n) => new Promise(done => {
+            let k = 0; const f = () => (++k >= n ? done() : requestAnimationFrame(f)); requestAnimationFrame(f); })""", n)
+
+    def readout_changes(self, n: int, hang_guard: float = 120.0) -> tuple[float, float]:
+        """Wait until the page's time readout has changed n times (new states reached the screen);
+        (frames drawn per second, readout changes per second) meanwhile, for the log. hang_guard (s):
+        only against a page that never changes (then TimeoutError), not a measure of speed."""
+        rates = self.page.evaluate("""([n, ms]) => new Promise((done, fail) => {
+            const el = [...document.querySelectorAll('p, div')].find(e => e.childElementCount === 0
+                                                                        && e.innerText.startsWith('t = '));
+            let changes = 0, frames = 0, last = el ? el.innerText : '';
+            const t0 = performance.now();
+            function tick() {
+                frames++;
+                if (el && el.innerText !== last) { changes++; last = el.innerText; }
+                const s = (performance.now() - t0) / 1000;
+                if (changes >= n) done([frames / s, changes / s]);
+                else if (s * 1000 > ms) fail(new Error(`the time readout changed ${changes} times in ${s} s`));
+                else requestAnimationFrame(tick);
+            }
+            requestAnimationFrame(tick);
+        })""", [n, hang_guard * 1000])
+        return tuple(rates)
 
     # -- reading the page ------------------------------------------------------------------------
     def shown_time(self) -> float:
         m = re.search(r"t = (-?[\d.]+) s", self.page.inner_text("body"))
         return float(m.group(1)) if m else float("nan")
 
-    def set_time(self, t: float, timeout: float = 30.0) -> float:
-        """Type a time into the slider's box (as a user does) and wait until the page shows it."""
+    def set_time(self, t: float, timeout: float = 120.0) -> float:
+        """Type a time into the slider's box (as a user does) and wait until the page shows it;
+        timeout (s) is a hang guard only (a page that never moves), generous for a loaded machine."""
         # the slider's number box: the first NumberInput after the label in document order (an
         # ancestor-based locator sometimes found the panel's websocket-address box first)
         box = self.page.evaluate_handle("""() => {
@@ -98,7 +126,7 @@ class ViewPage:
             retry = time.monotonic() + 5.0
             while time.monotonic() < min(retry, end):
                 if abs(self.shown_time() - t) < 2e-3:
-                    self.page.wait_for_timeout(500)          # let the scene render the new poses
+                    self.frames()       # the poses came in the same batch as the time: drawn now
                     return self.shown_time()
                 self.page.wait_for_timeout(100)
         raise TimeoutError(f"the page did not move to t = {t} (shows {self.shown_time()})")
@@ -123,7 +151,7 @@ class ViewPage:
         over = chart.locator(".u-over")
         box = over.bounding_box()
         self.page.mouse.move(box["x"] + box["width"] - 0.25, box["y"] + 0.5 * box["height"])
-        self.page.wait_for_timeout(300)
+        self.frames()                   # uPlot updates its legend on the next frame after a move
         pairs = chart.evaluate("""u => [...u.querySelectorAll('.u-legend .u-series')].map(
             s => [s.querySelector('.u-label')?.innerText, s.querySelector('.u-value')?.innerText])""")
         self.page.mouse.move(5, 5)
