@@ -76,8 +76,9 @@ demo: venv
 	$(VENV)/bin/hydro experiment pbvs-closed-loop --out $(OUT)/pbvs/experiment
 	@echo "watch a run in the browser: $(VENV)/bin/hydro view $(OUT)/closed_loop/bag   (or $(OUT)/demo/bag, $(OUT)/pbvs/bag; live: $(VENV)/bin/hydro view)"
 
+# two pytest-xdist workers; a module's tests with a module-scoped fixture (xdist_group) share one
 test: venv browser
-	$(PY) -m pytest -q tests
+	$(PY) -m pytest -q -n 2 --dist loadgroup tests
 
 # headless Chromium for tests/test_view.py (Debian's package; Playwright's own download cannot run
 # here). Installed only when missing and when apt can; otherwise those tests skip and say why.
