@@ -8,7 +8,7 @@ import pytest
 
 from conftest import PREFIX, REPO
 
-pytestmark = pytest.mark.timeout(600)
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(600)]
 
 EXECUTABLES = {"hydro_common": [], "hydro_dynamics": [], "hydro_studies": ["hydro-study", "hydro-size"],
                "hydro_sim": ["plant_node", "camera_node"], "hydro_bringup": ["hydro", "valve_signal_node"],
