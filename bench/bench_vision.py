@@ -169,17 +169,18 @@ def bench_node(frames=100):
             sec, nsec = divmod(i * 50 * 1_000_000, 1_000_000_000)
             msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nsec
             raws.append(serialize_message(msg))
-        node._on_raw(raws[0])
+        on_raw = node.host.callbacks["joint_states"]          # what the subscription calls
+        on_raw(raws[0])
         times = []
         for raw in raws[1:]:
             t0 = time.perf_counter()
-            node._on_raw(raw)
+            on_raw(raw)
             times.append(time.perf_counter() - t0)
             time.sleep(0.01)                       # 100 frames/s: 5× the camera's 20 Hz
         # states between frames: raws[1] (step 50, sec 0) with nanosec of steps 51 … 98
-        between = per_call(lambda i: node._on_raw(raws[1][:8] + ((51 + i % 48) * 1_000_000).to_bytes(4, "little")
+        between = per_call(lambda i: on_raw(raws[1][:8] + ((51 + i % 48) * 1_000_000).to_bytes(4, "little")
                                                  + raws[1][12:]), 2000)
-        values = node._values()
+        values = node.rig.stats()
         node.destroy_node()
         rclpy.shutdown(context=context)
     finally:
@@ -199,16 +200,16 @@ def bench_node(frames=100):
 
 def bench_pbvs(frames=100):
     """What pbvs_node does per frame, without the transport: the two Image messages decoded
-    (pbvs_node.image_array), detection + the depth/ray position (eq. 5–7), one planner update and
+    (hydro_vision.servo.image_array), detection + the depth/ray position (eq. 5–7), one planner update and
     the N = 50 references up to the next frame written into Float64MultiArray messages."""
     from sensor_msgs.msg import Image
 
     from hydro_common.layout import REFERENCE
     from hydro_common.node import array_message
-    from hydro_sim.camera_node import image_message
+    from hydro_common.images import image_message
     from hydro_vision.marker import base_T_target
     from hydro_vision.pbvs import PbvsPlanner
-    from hydro_vision.pbvs_node import image_array
+    from hydro_vision.servo import image_array
 
     from hydro_studies.pbvs_runs import Vision, start_pose
     q = start_pose(Vision.build("pbvs_arm5", "static"))      # the PBVS runs' start: the target in view

@@ -28,7 +28,6 @@ MAX_LINES = 450
 #: an import inside a function without ``# deferred:``, a module in an import cycle — a cycle is excused
 #: only if every module in it is listed). Remove each entry as its rewrite lands; the set must end empty.
 PENDING_ISSUE_20 = {
-    "hydro_common/hydro_common/node.py",            # 11 imports inside functions (the step host's rewrite)
     "hydro_control/hydro_control/runner.py",        # 9 imports inside functions (the step host's rewrite)
 }
 PACKAGES = sorted(p.name for p in SRC.iterdir() if (p / "package.xml").is_file())
@@ -43,7 +42,8 @@ ALLOWED = {
 }
 ROS_RUNTIME = {"rclpy", "launch", "launch_ros"}
 # modules that are ROS adapters or ROS tools by purpose (besides every *_node.py)
-ROS_MODULES = {"hydro_common/node.py", "hydro_bringup/bag.py", "hydro_bringup/topic.py",
+ROS_MODULES = {"hydro_common/node.py", "hydro_common/health.py", "hydro_common/parameters.py", "hydro_common/polling.py",
+               "hydro_common/images.py", "hydro_bringup/bag.py", "hydro_bringup/topic.py",
                "hydro_bringup/launcher.py", "hydro_bringup/transport.py", "hydro_bringup/pbvs_transport.py", "hydro_bringup/param.py"}
 
 
@@ -143,10 +143,13 @@ def test_no_controller_code_drives_or_reads_a_simulator(path):
     # the runner and the nodes build measurements from the machine's readings (from_outputs)
     skip = {id(n) for f in ast.walk(tree) if isinstance(f, ast.FunctionDef) and f.name == "from_plant"
             for n in ast.walk(f)}
+    called = {id(n.func) for n in ast.walk(tree) if isinstance(n, ast.Call)}
     for node in ast.walk(tree):
         if id(node) in skip:
             continue
-        if isinstance(node, ast.Attribute) and node.attr in SIMULATOR_STATE | SIMULATOR_CALLS:
+        # a simulator method counts where it is called (an Image message's .step field is no call)
+        if isinstance(node, ast.Attribute) and (node.attr in SIMULATOR_STATE
+                                                or node.attr in SIMULATOR_CALLS and id(node) in called):
             owner = ast.unparse(node.value)
             # the controller's own methods (self.measured_force), the estimator's, Pinocchio's
             if node.attr in SIMULATOR_CALLS and (owner in ("self", "pin") or owner.startswith("self._est")):

@@ -14,6 +14,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from hydro_common.layout import HYDRAULICS, REFERENCE, VALVE_COMMAND
 from hydro_common.node import array_message, output_qos
+from hydro_common.step_node import read_joints
 from hydro_common.steps import Emit
 from hydro_control.joint_trajectory import from_message, plant_limits
 from hydro_sim.plant import load_plant
@@ -296,7 +297,7 @@ def test_lockstep_controller_answers_a_repeated_state_with_the_same_command(ros)
         js = JointState(position=out.q.tolist(), velocity=[0.0] * 5)
         js.header.stamp.nanosec = k * 1_000_000
         if "joint_states" in ctrl.core._by_name:
-            send(ctrl.core.offer("joint_states", *ctrl._read_joints(js)))
+            send(ctrl.core.offer("joint_states", *read_joints(js, ctrl.names, ctrl.rate, True)))
     send(offer("hydraulics/state", array_message(HYDRAULICS, rows, stamp=(0, 0.0)), 5))
     assert [c.stamp[0] for c in sent] == [0] and np.any(sent[0].values != 0.0)
     updates = []
@@ -328,8 +329,8 @@ def test_trajectory_node_holds_the_last_reachable_pose_when_its_source_leaves_th
         def publish(self, msg):
             (step, t), rows = REFERENCE.read(msg)
             sent[step] = rows
-    traj.pub = Probe()
-    traj.publish = lambda k: traj._publish(Emit(k, k * traj.dt, traj.rows(k)))     # noqa: E731
+    traj.out.pub = Probe()
+    traj.publish = lambda k: traj.out.publish(Emit(k, k * traj.dt, traj.rows(k)))     # noqa: E731
     plant = load_plant("platform3")
     source = make_reference(plant, "T2")
     platform = plant.platform

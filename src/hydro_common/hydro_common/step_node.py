@@ -9,24 +9,49 @@ a message it refuses. :func:`stamp_step` turns a header stamp into the plant ste
 """
 from __future__ import annotations
 
+import struct
 import time
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
-from .node import Health
-from .steps import Port, StepCore, StepError
+from .health import Health
+from .layout import REFERENCE
+from .node import array_message, output_qos, time_stamp
+from .steps import Port, StepCore, StepError, stamp_step, step_of  # noqa: F401  (stamp_step: for the nodes)
 
 
-def stamp_step(stamp, rate: float) -> tuple[int, float]:
-    """(step, t) of a header stamp that must be a step of ``rate`` Hz (the plant stamps its states
-    with step·10⁹/rate integer ns); StepError otherwise."""
-    ns = stamp.sec * 1_000_000_000 + stamp.nanosec
-    step = round(ns * rate / 1e9)
-    if stamp.sec < 0 or round(step * 1e9 / rate) != ns:
-        raise StepError(f"stamp {stamp.sec}.{stamp.nanosec:09d} s is not a step of {rate:g} Hz")
-    return step, step / rate
+def raw_stamp_step(raw: bytes, rate: float) -> tuple[int, float]:
+    """:func:`stamp_step` of a serialised message that starts with a std_msgs/Header, read from its
+    first bytes (CDR: 4 bytes of encapsulation, then int32 sec and uint32 nanosec) — no
+    deserialisation, for a node that needs only some of the messages (the camera: every N-th)."""
+    try:
+        order = "<" if raw[1] & 1 else ">"
+        sec, nanosec = struct.unpack_from(order + "iI", raw, 4)
+    except (struct.error, IndexError):
+        raise StepError("not a stamped message") from None
+    return step_of(sec, nanosec, rate)
+
+
+def read_joints(msg, names, rate: float, velocity: bool = False):
+    """(step, t, q) — or (step, t, (q, q̇)) with ``velocity`` — of a sensor_msgs/JointState stamped
+    with a plant step: q in the order of ``names`` (reordered by the message's names when it has
+    them; it may name more joints), finite; q̇ NaN where the message has no velocities (empty: not
+    measured), never ±inf. ValueError with the reason otherwise."""
+    step, t = stamp_step(msg.header.stamp, rate)
+    q, qd, n = np.asarray(msg.position, float), np.asarray(msg.velocity, float), len(names)
+    if len(msg.name):
+        index = {name: i for i, name in enumerate(msg.name)}
+        if any(name not in index for name in names) or len(msg.name) != len(q) or qd.size not in (0, len(q)):
+            raise ValueError(f"joints {list(msg.name)}: {list(names)} needed, one position (and velocity) each")
+        order = [index[name] for name in names]
+        q, qd = q[order], (qd[order] if qd.size else qd)
+    qd = np.full(n, np.nan) if qd.size == 0 else qd
+    if q.shape != (n,) or qd.shape != (n,) or not np.all(np.isfinite(q)) or np.any(np.isinf(qd)):
+        raise ValueError(f"need {n} finite positions and {n} velocities (or none: not measured)")
+    return step, t, ((q, qd) if velocity else q)
 
 
 class StepHost:
@@ -34,9 +59,10 @@ class StepHost:
     type, ``read``, and the :class:`Port` options), ``start(publish, **core_options)`` builds the core
     and subscribes; ``publish(emit)`` sends one output."""
 
-    def __init__(self, node, health: Health | None = None, depth: int = 100):
+    def __init__(self, node, health: Health | None = None, depth: int = 100, values=None):
+        """``node.health`` becomes the node's :class:`Health` (``values``: its own /diagnostics values)."""
         self.node = node
-        self.health = health or Health(node)
+        self.health = node.health = health or Health(node, values=values)
         self.depth = depth
         self._specs: list[tuple] = []
         self.core: StepCore | None = None
@@ -52,6 +78,16 @@ class StepHost:
         self._specs.append((Port(topic, **options), msg_type, read, raw))
         return self
 
+    def virtual(self, name: str, **options) -> "StepHost":
+        """A port the node assembles itself (e.g. a camera frame from three topics) and gives with
+        :meth:`feed`."""
+        self._specs.append((Port(name, **options), None, None, False))
+        return self
+
+    def feed(self, name: str, step: int, t: float, value) -> None:
+        """The input of a :meth:`virtual` port; its outputs are published at once."""
+        self._send(self.core.offer(name, step, t, value, now=time.monotonic()))
+
     def start(self, publish, qos=None, **options) -> StepCore:
         """Build the core (``options``: StepCore's compute, start, mode, lead, decimation, …) and
         subscribe every input."""
@@ -61,6 +97,8 @@ class StepHost:
         self.publish = publish
         qos = qos or QoSProfile(depth=self.depth, reliability=ReliabilityPolicy.RELIABLE)
         for port, msg_type, read, raw in self._specs:
+            if msg_type is None:
+                continue
             self.callbacks[port.name] = self._callback(port.name, read)
             self.node.create_subscription(msg_type, port.name, self.callbacks[port.name], qos, raw=raw)
         if any(spec[0].timeout for spec in self._specs):
@@ -90,33 +128,23 @@ class StepHost:
         self.health.count(kind, reason)
 
 
-def settable(node, prefix: str, values: dict, apply, describe: str = "gain") -> None:
-    """Each entry of ``values`` as a ROS parameter ``<prefix>.<key>`` (one number or a list): a value
-    given at start (``-p prefix.key:=…``, a params file) is applied at once, and ``ros2 param set``
-    applies a valid one while running; ``apply(changes)`` raises ValueError with the reason for a bad
-    one (at start: the node does not start, naming the parameter; running: the set is refused and
-    the old value stays)."""
-    given = {}
-    for key, value in values.items():
-        default = [float(v) for v in np.ravel(value)] if np.ndim(value) else float(value)
-        actual = node.declare_parameter(f"{prefix}.{key}", default, ParameterDescriptor(
-            dynamic_typing=True, description=f"{describe} {key}")).value
-        if actual != default:
-            given[key] = actual
-    if given:
-        try:
-            apply(given)
-        except ValueError as exc:
-            raise ValueError(f"parameter '{prefix}.{next(iter(given))}': {exc}") from None
-        node.get_logger().info(f"{prefix} from the parameters: {given}")
+class ReferenceOutput:
+    """``reference`` (stamped rows q_d, q̇_d, q̈_d[, q⃛_d] × joints) and ``desired_joint_states`` of a
+    reference source (the trajectory and PBVS nodes): ``publish(emit)`` sends the rows of emit.step,
+    stamped (step, step·dt)."""
 
-    def on_set(params):
-        changes = {p.name[len(prefix) + 1:]: p.value for p in params if p.name.startswith(prefix + ".")}
-        if changes:
-            try:
-                apply(changes)
-            except ValueError as exc:
-                return SetParametersResult(successful=False, reason=str(exc))
-            node.get_logger().info(f"{prefix} changed: {changes}")
-        return SetParametersResult(successful=True)
-    node.add_on_set_parameters_callback(on_set)
+    def __init__(self, health: Health, names, dt: float):
+        self.pub = health.publisher(Float64MultiArray, "reference", output_qos())
+        self.pub_js = health.publisher(JointState, "desired_joint_states", output_qos())
+        self.dt, self._msg, self._js = float(dt), None, JointState(name=list(names))
+        self.last_step = -1                     # the newest step published
+
+    def publish(self, emit) -> None:
+        step, rows = emit.step, emit.value
+        t = step * self.dt
+        self.last_step = max(self.last_step, step)
+        self._msg = array_message(REFERENCE, rows, stamp=(step, t), msg=self._msg)
+        self.pub.publish(self._msg)
+        self._js.header.stamp.sec, self._js.header.stamp.nanosec = time_stamp(t)
+        self._js.position, self._js.velocity, self._js.effort = rows[0].tolist(), rows[1].tolist(), rows[2].tolist()
+        self.pub_js.publish(self._js)

@@ -51,6 +51,20 @@ class StepError(ValueError):
     """A bad step host configuration (names the argument) or input (names the port)."""
 
 
+def stamp_step(stamp, rate: float) -> tuple[int, float]:
+    """(step, t) of a header stamp that must be a step of ``rate`` Hz (the plant stamps its states
+    with step·10⁹/rate integer ns); StepError otherwise."""
+    return step_of(stamp.sec, stamp.nanosec, rate)
+
+
+def step_of(sec: int, nanosec: int, rate: float) -> tuple[int, float]:
+    ns = sec * 1_000_000_000 + nanosec
+    step = round(ns * rate / 1e9)
+    if sec < 0 or round(step * 1e9 / rate) != ns:
+        raise StepError(f"stamp {sec}.{nanosec:09d} s is not a step of {rate:g} Hz")
+    return step, step / rate
+
+
 @dataclass(frozen=True)
 class Port:
     """One stamped input stream. ``every``: needed on steps k % every = 0 only (lockstep); ``stale``:
@@ -316,8 +330,8 @@ class StepCore:
             slot = slots[max(older)] if older else None
             if port.stale and (slot is None or clock.t - slot.t > self.max_age):
                 age = "none yet" if slot is None else f"{clock.t - slot.t:.3g} s old"
-                self._problem("stale", f"step {k}: {port.name} {age} (max_input_age {self.max_age:g} s): "
-                              "valves to neutral")
+                self._problem("stale", f"{port.name} older than max_input_age: valves to neutral (step {k}: "
+                              f"{port.name} {age}, max_input_age {self.max_age:g} s)")
                 self.done = k
                 self.held = None
                 if self.on_stale is not None:

@@ -23,15 +23,16 @@ from __future__ import annotations
 import sys
 
 import numpy as np
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from hydro_common.checks import as_float, as_int, one_of
 from hydro_common.layout import FEEDFORWARD, HYDRAULICS, REFERENCE, VALVE_COMMAND, LayoutError
-from hydro_common.node import array_message, as_float, as_int, declare, one_of, output_qos, run_node
-from hydro_common.step_node import StepHost, settable, stamp_step
-from hydro_sim.plant import load_plant
+from hydro_common.node import array_message, output_qos, run_node
+from hydro_common.parameters import declare, settable
+from hydro_common.step_node import StepHost, read_joints
+from hydro_sim.model import load_model
 
 from .base import Measurement
 from .registry import CONTROLLERS, make_controller
@@ -43,39 +44,28 @@ class ControllerNode(Node):
         robot = declare(self, "robot", "hdhsm7", "config/robots name or YAML path (start only)")
         name = declare(self, "controller", "pid_position", "hydro_control.registry name (start only)",
                        check=one_of(*CONTROLLERS))
-        gains_file = declare(self, "gains", "", "gains YAML (path or config/controllers name; start only)")
+        gains = declare(self, "gains", "", "gains YAML (path or config/controllers name; start only)")
         self.rate = declare(self, "rate", 1000.0, "the plant's steps per second (start only)", check=as_float(0.0, 1e6))
         mode = declare(self, "mode", "lockstep", "lockstep | realtime (start only)", check=one_of("lockstep", "realtime"))
-        max_age = declare(self, "max_input_age", 0.05, "s, realtime: older reference/feedforward → neutral "
-                          "(settable)", read_only=False, check=as_float(0.0))
+        max_age = declare(self, "max_input_age", 0.05, "s, realtime: older reference/feedforward → neutral (settable)",
+                          check=as_float(0.0), on_set=lambda age: setattr(self.core, "max_age", age))
         decimation = declare(self, "decimation", 1, "control every N-th plant step (start only)", check=as_int(1))
-        self.model = load_plant(robot, dt=1.0 / self.rate)
-        self.controller = make_controller(name, self.model, gains_file or None, decimation / self.rate)
-        settable(self, "gains", self.controller.gains, self.controller.set_gains)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.n_act, self.nq = len(self.model.hyd.specs), self.model.n_mech
-        self.host = host = StepHost(self)
-        self.health = host.health
+        self.model = load_model(robot, dt=1.0 / self.rate)                # the nominal model, no simulator
+        self.controller = c = make_controller(name, self.model, gains or None, decimation / self.rate)
+        settable(self, "gains", c.gains, c.set_gains)
+        self.n_act, self.nq, self.names = len(self.model.hyd.specs), self.model.n_mech, list(self.model.joint_names)
+        self.host, self._msg = (host := StepHost(self)), None
         self.pub = self.health.publisher(Float64MultiArray, "valve_command", output_qos())
         host.clock(Float64MultiArray, "hydraulics/state", lambda m: self._stamped(HYDRAULICS, m, self.n_act))
-        if self.controller.uses_joint_states:
-            host.port(JointState, "joint_states", self._read_joints, same_step=True)
+        if c.uses_joint_states:
+            host.port(JointState, "joint_states", lambda m: read_joints(m, self.names, self.rate, True), same_step=True)
         host.port(Float64MultiArray, "reference", lambda m: self._stamped(REFERENCE, m, self.nq), stale=True)
-        if self.controller.needs_feedforward:
+        if c.needs_feedforward:
             host.port(Float64MultiArray, "feedforward", lambda m: self._stamped(FEEDFORWARD, m, self.nq), stale=True)
         self.core = host.start(self._publish, compute=self._compute, mode=mode, decimation=decimation,
-                               dt=1.0 / self.rate, max_age=max_age, neutral=np.zeros(self.n_act), on_stale=self._reset)
-        self._msg = None
+                               dt=1.0 / self.rate, max_age=max_age, neutral=np.zeros(self.n_act),
+                               on_stale=lambda: (c.reset(), c.reset_estimator()))
         self.get_logger().info(f"{robot}: controller {name}, {self.n_act} valves, {mode}")
-
-    def _on_set_parameters(self, params):
-        for p in params:
-            if p.name == "max_input_age":
-                try:
-                    self.core.max_age = as_float(0.0)(p.value)
-                except ValueError as exc:
-                    return SetParametersResult(successful=False, reason=f"max_input_age = {p.value!r}: {exc}")
-        return SetParametersResult(successful=True)
 
     def _stamped(self, layout, msg, size):
         (step, t), values = layout.read(msg, size)
@@ -84,14 +74,6 @@ class ControllerNode(Node):
                               f"got {values.shape[0]}")
         return step, t, values
 
-    def _read_joints(self, msg):
-        q, qd = np.asarray(msg.position, float), np.asarray(msg.velocity, float)
-        qd = np.full(self.nq, np.nan) if qd.size == 0 else qd    # empty: no velocity sensor
-        if q.shape != (self.nq,) or qd.shape != (self.nq,) or not np.all(np.isfinite(q)) or np.any(np.isinf(qd)):
-            raise ValueError(f"need {self.nq} finite positions and {self.nq} velocities (or none: not measured)")
-        step, t = stamp_step(msg.header.stamp, self.rate)
-        return step, t, (q, qd)
-
     def _compute(self, step, t, inputs):
         rows = HYDRAULICS.rows_by_name(inputs["hydraulics/state"])
         q, qd = inputs.get("joint_states") or (np.full(self.nq, np.nan),) * 2
@@ -99,12 +81,8 @@ class ControllerNode(Node):
         volts = self.controller.control(m, inputs["reference"], inputs.get("feedforward"))   # estimates the unmeasured
         if not np.all(np.isfinite(volts)):
             self.health.count("controller output not finite", f"step {step}: valves to neutral", "error")
-            volts = np.zeros(self.n_act)
+            return np.zeros(self.n_act)
         return volts
-
-    def _reset(self):
-        self.controller.reset()
-        self.controller.reset_estimator()
 
     def _publish(self, emit):
         self._msg = array_message(VALVE_COMMAND, emit.value, stamp=(emit.step, emit.t), msg=self._msg)

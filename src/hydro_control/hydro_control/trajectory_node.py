@@ -34,14 +34,15 @@ import sys
 
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
-from hydro_common.layout import HYDRAULICS, REFERENCE
-from hydro_common.node import array_message, as_float, as_floats, declare, one_of, output_qos, run_node, time_stamp
-from hydro_common.step_node import StepHost
-from hydro_sim.plant import load_plant
+from hydro_common.checks import as_float, as_floats, one_of
+from hydro_common.layout import HYDRAULICS
+from hydro_common.node import run_node
+from hydro_common.parameters import declare
+from hydro_common.step_node import ReferenceOutput, StepHost
+from hydro_sim.model import load_model
 
 from .joint_trajectory import TrajectoryError, plant_limits
 from .reference_source import ReferenceSource
@@ -60,25 +61,20 @@ class TrajectoryNode(Node):
         target = declare(self, "target", [], "step target, one per joint (empty: the start pose)", check=as_floats())
         start = declare(self, "start_time", 0.0, "s", check=as_float(0.0, strict=False))
         initial = declare(self, "initial_positions", [], "start pose (empty: the plant's default)", check=as_floats())
-        rate = declare(self, "rate", 1000.0, "the plant's steps per second", check=as_float(0.0, 1e6))
+        self.dt = 1.0 / declare(self, "rate", 1000.0, "the plant's steps per second", check=as_float(0.0, 1e6))
         self.mode = declare(self, "mode", "lockstep", "lockstep | realtime", check=one_of("lockstep", "realtime"))
-        self.dt = 1.0 / rate
-        model = load_plant(robot, dt=self.dt, initial=initial)          # the model: joints, start pose, limits
+        model = load_model(robot, dt=self.dt, initial=initial)          # joints, start pose, limits
         reference = make_reference(model, name, amplitude=amplitude, frequency=frequency,
                                    target=target or None, start_time=start)
         self.source = ReferenceSource(reference, model.joint_names, plant_limits(model), self.dt)
         self.source.check_start(robot, name)
-        self.last_step = -1                                              # the newest reference published
-        self.host = host = StepHost(self)
-        self.health = host.health
-        self.pub = self.health.publisher(Float64MultiArray, "reference", output_qos())
-        self.pub_js = self.health.publisher(JointState, "desired_joint_states", output_qos())
-        self._msg, self._js = None, JointState(name=self.source.names)
+        self.host = StepHost(self)
+        self.out = ReferenceOutput(self.health, model.joint_names, self.dt)
         self.create_subscription(JointTrajectory, "joint_trajectory", self._on_joint_trajectory,
                                  QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
-        host.clock(Float64MultiArray, "hydraulics/state", lambda m: (*HYDRAULICS.read(m).stamp, None))
-        self.core = host.start(self._publish, compute=lambda step, t, _: self.rows(step + 1), start=self._start,
-                               mode=self.mode, lead=1, dt=self.dt)
+        self.host.clock(Float64MultiArray, "hydraulics/state", lambda m: (*HYDRAULICS.read(m).stamp, None))
+        self.core = self.host.start(self.out.publish, compute=lambda step, t, _: self.rows(step + 1),
+                                    start=self._start, mode=self.mode, lead=1, dt=self.dt)
         self.get_logger().info(f"{robot}: trajectory {name}, {len(self.source.names)} joints, {self.mode}")
 
     def _start(self, step, t, _):
@@ -93,22 +89,12 @@ class TrajectoryNode(Node):
             self.health.count("reference held at the limits", reason, always=True)
         return rows
 
-    def _publish(self, emit):
-        step, t, rows = emit.step, emit.step * self.dt, emit.value
-        self.last_step = max(self.last_step, step)
-        self._msg = array_message(REFERENCE, rows, stamp=(step, t), msg=self._msg)
-        self.pub.publish(self._msg)
-        self._js.header.stamp.sec, self._js.header.stamp.nanosec = time_stamp(t)
-        self._js.position, self._js.velocity, self._js.effort = rows[0].tolist(), rows[1].tolist(), rows[2].tolist()
-        self.pub_js.publish(self._js)
-
     def _on_joint_trajectory(self, msg):
-        step = self.last_step + 1          # the first step it can change: the controller holds the last one
+        step = self.out.last_step + 1      # the first step it can change: the controller holds the last one
         try:
             spline = self.source.accept(msg, step)
         except TrajectoryError as exc:
-            self.health.count("joint_trajectory rejected", str(exc), always=True)
-            return
+            return self.health.count("joint_trajectory rejected", str(exc), always=True)
         self.get_logger().info(f"joint_trajectory accepted: {len(msg.points)} points for {list(msg.joint_names)}, "
                                f"from step {step} (t = {step * self.dt:.6g} s) to t = {spline.end:.6g} s")
 

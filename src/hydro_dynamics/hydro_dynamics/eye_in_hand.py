@@ -166,6 +166,15 @@ def aruco_dictionary(name: str):
     return cv2.aruco.getPredefinedDictionary(code)
 
 
+def steps_per_frame(camera: Camera, rate: float) -> int:
+    """N = rate / camera.rate plant steps per frame; ValueError unless it is a whole number ≥ 1."""
+    ratio = rate / camera.rate
+    if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+        raise ValueError(f"parameter 'rate' = {rate:g}: camera.rate {camera.rate:g} Hz must divide it "
+                         f"(a frame every whole number of steps)")
+    return int(round(ratio))
+
+
 def intrinsics(camera: Camera) -> np.ndarray:
     """The pinhole matrix K = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] (pixel centres at integers)."""
     return np.array([[camera.fx, 0.0, camera.cx], [0.0, camera.fy, camera.cy], [0.0, 0.0, 1.0]])

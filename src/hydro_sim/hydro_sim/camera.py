@@ -34,13 +34,17 @@ is on its printed side; the floor and depth are drawn in any case.
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
+
 from hydro_common.errors import ModelError
-from hydro_dynamics.eye_in_hand import Camera, EyeInHand, Marker, aruco_dictionary, base_T_marker, marker_corners
 from hydro_common.schema import validate
+from hydro_dynamics.eye_in_hand import (Camera, EyeInHand, Marker, aruco_dictionary, base_T_marker, marker_corners,
+                                        steps_per_frame)
+from hydro_dynamics.target_motion import make_target
 
 FLOOR, SKY, BLACK, WHITE = 128, 200, 20, 235        # grey levels of the scene (no clipping of noise)
 NEAR = 0.01                                          # m: marker corners closer than this: not drawn
@@ -203,3 +207,32 @@ class RgbdCamera:
                             borderMode=cv2.BORDER_TRANSPARENT)
         grey[y0:y1, x0:x1] = roi
         return corners
+
+
+class CameraRig:
+    """The simulated eye-in-hand camera as camera_node runs it: the true camera mount (no calibration
+    errors) on ``robot``, the marker and the target's motion of a vision config, a frame every
+    ``every`` plant steps. ``render(step, q)`` → (target position, Frame or None if dropped) of frame
+    step // every at t = step / rate, counted and timed (:meth:`stats`)."""
+
+    def __init__(self, config, robot, rate: float, motion: str | None = None):
+        self.config, self.rate = config, float(rate)
+        self.every = steps_per_frame(config.camera, self.rate)
+        self.eye = EyeInHand(config.camera, robot)
+        self.camera = RgbdCamera(self.eye, config.marker)
+        self.target = make_target(config.target, motion)
+        self.frames = self.dropped = self.published = 0
+        self.render_time = self.publish_time = 0.0
+
+    def render(self, step: int, q):
+        tic = time.perf_counter()
+        target = self.target.position(step / self.rate)
+        frame = self.camera.render(q, target, step // self.every)
+        self.frames, self.dropped = self.frames + 1, self.dropped + (frame is None)
+        self.render_time += time.perf_counter() - tic
+        return target, frame
+
+    def stats(self) -> dict:
+        return {"frames rendered": self.frames, "frames dropped": self.dropped, "frames published": self.published,
+                "render ms (mean)": f"{1e3 * self.render_time / max(self.frames, 1):.3f}",
+                "publish ms (mean)": f"{1e3 * self.publish_time / max(self.published, 1):.3f}"}
