@@ -23,13 +23,6 @@ from conftest import REPO
 
 SRC = REPO / "src"
 MAX_LINES = 450
-#: TEMPORARY (issue 20): src files (relative to src/) that other engineers of issue 20 are rewriting right
-#: now and that still break one of the three issue-20 checks at the end of this file (a file over MAX_LINES,
-#: an import inside a function without ``# deferred:``, a module in an import cycle — a cycle is excused
-#: only if every module in it is listed). Remove each entry as its rewrite lands; the set must end empty.
-PENDING_ISSUE_20 = {
-    "hydro_control/hydro_control/runner.py",        # 9 imports inside functions (the step host's rewrite)
-}
 PACKAGES = sorted(p.name for p in SRC.iterdir() if (p / "package.xml").is_file())
 ALLOWED = {
     "hydro_common": set(),
@@ -311,18 +304,12 @@ def import_cycles(graph: dict) -> list[list[str]]:
     return cycles
 
 
-def _pending(path) -> bool:
-    return path.relative_to(SRC).as_posix() in PENDING_ISSUE_20
-
-
 def test_no_import_cycle_between_hydros_modules():
     """An import cycle hidden by an import inside a function is still a cycle: the module graph of
     src counts every import statement; a cycle fails with its modules and the import lines."""
     graph, files = import_graph()
     bad = []
     for cycle in import_cycles(graph):
-        if all(_pending(files[m]) for m in cycle):
-            continue
         bad.append(" → ".join(f"{a} ({files[a].relative_to(SRC)}:{graph[a][b]})" for a, b in zip(cycle, cycle[1:]))
                    + f" → {cycle[-1]}")
     assert not bad, "import cycles:\n" + "\n".join(bad)
@@ -330,7 +317,7 @@ def test_no_import_cycle_between_hydros_modules():
 
 def test_no_file_in_src_is_over_the_line_limit():
     long = {p.relative_to(SRC).as_posix(): n for p in sorted(SRC.rglob("*.py"))
-            if (n := len(p.read_text().splitlines())) > MAX_LINES and not _pending(p)}
+            if (n := len(p.read_text().splitlines())) > MAX_LINES}
     assert not long, f"over {MAX_LINES} lines (split along a seam): {long}"
 
 
@@ -352,7 +339,7 @@ def test_imports_are_at_module_level_unless_deliberately_deferred():
     optional dependency loaded where it is used (viser, cv2, matplotlib, rclpy in a CLI command, …)
     may be imported there, marked ``# deferred: <why>`` on the import's line."""
     bad = [f"{path.relative_to(SRC)}:{line}: {code.strip()}"
-           for path in sorted(SRC.rglob("*.py")) if not _pending(path)
+           for path in sorted(SRC.rglob("*.py"))
            for line, code in inner_imports(path) if "# deferred:" not in code]
     assert not bad, f"{len(bad)} imports inside functions without '# deferred: <why>':\n" + "\n".join(bad)
 

@@ -1,6 +1,8 @@
 """In-process closed loop: a controller class against a plant, step by step exactly as the lockstep
 process graph runs it (state k → reference, feedforward and command for step k → plant advances to
-k + 1), for tests and fast experiment sweeps. No rclpy.
+k + 1), for tests and fast experiment sweeps. No rclpy. The controller is driven through the same
+step host as the controller node (hydro_common.steps.StepCore: which step computes, decimation and
+hold), so this run and the DDS graph compute the same steps from the same inputs by construction.
 """
 from __future__ import annotations
 
@@ -9,7 +11,17 @@ from typing import Any
 
 import numpy as np
 
+from hydro_common.steps import Port, StepCore
+from hydro_dynamics.feedforward import load_feedforward
+from hydro_sim.disturbances import make_disturbance
+from hydro_sim.mismatch import machine_description
+from hydro_sim.model import load_model
+from hydro_sim.plant import load_plant
+from hydro_sim.sensors import Machine
+
 from .base import Measurement
+from .registry import make_controller
+from .trajectories import make_reference
 
 
 @dataclass
@@ -47,28 +59,30 @@ def run_closed_loop(plant, controller, reference, steps: int, feedforward=None, 
     before each step, as the plant node does. ``model`` (default the plant) maps the reference to
     actuator lengths for the log (``length_ref``); ``monitor(plant)`` is called with the true plant
     at every logged step (an experiment's own records: the supply pressure, …)."""
-    from hydro_sim.sensors import Machine
-
     machine = plant if isinstance(plant, Machine) else Machine(plant)
     plant = machine.plant
     model = plant if model is None else model
     log = RunLog()
-    volts = np.zeros(len(plant.hyd.specs))
     k0 = int(round(plant.t / plant.dt))
     # a Controller estimates what the machine does not measure (Controller.control); any object
     # with update(measurement, reference, feedforward) is driven as it is
     control = getattr(controller, "control", None) or controller.update
-    for k in range(steps):
+    ports = (Port("reference"),) + ((Port("feedforward"),) if feedforward is not None else ())
+    core = StepCore(Port("hydraulics/state"), ports, dt=plant.dt, decimation=every, neutral=np.zeros(len(plant.hyd.specs)),
+                    compute=lambda step, t, i: control(i["hydraulics/state"], i["reference"], i.get("feedforward")))
+    for k in range(k0, k0 + steps):
         reading = machine.measure()
         m = Measurement.from_outputs(plant.t, reading)
-        ref = reference((k0 + k) * plant.dt)
-        if k % every == 0:
-            ff = feedforward(ref) if feedforward is not None else None
-            volts = control(m, ref, ff)
+        ref = reference(k * plant.dt)
+        core.offer("reference", k, k * plant.dt, ref)
+        if feedforward is not None and k % every == 0:
+            core.offer("feedforward", k, k * plant.dt, feedforward(ref))
+        [command] = core.offer("hydraulics/state", k, plant.t, m)
+        volts = command.value
         length_ref, _ = model.actuator_lengths(ref[0], ref[1])
         true = machine.truth
         log.t.append(plant.t), log.q.append(m.q), log.qd.append(m.qd), log.q_ref.append(ref[0].copy())
-        log.length.append(m.length), log.length_ref.append(np.array(length_ref)), log.volts.append(volts.copy())
+        log.length.append(m.length), log.length_ref.append(np.array(length_ref)), log.volts.append(np.array(volts))
         log.p_a.append(m.p_a), log.p_b.append(m.p_b)
         log.q_true.append(true.q), log.qd_true.append(true.qd), log.length_true.append(true.length)
         if monitor is not None:
@@ -113,10 +127,6 @@ class RunSpec:
 
 def load_machine(spec: RunSpec):
     """The machine of a RunSpec: the plant of the robot with the mismatch applied, behind its sensors."""
-    from hydro_sim.mismatch import machine_description
-    from hydro_sim.plant import load_plant
-    from hydro_sim.sensors import Machine
-
     robot = machine_description(spec.robot, spec.mismatch)
     plant = load_plant(robot, spec.dt, list(spec.initial))
     return Machine(plant, spec.sensors, spec.seed, description=robot[1])
@@ -126,15 +136,8 @@ def run_in_process(spec: RunSpec, plant=None, model=None) -> dict:
     """Execute a :class:`RunSpec` in this process. ``plant``: the machine (default
     :func:`load_machine`; a bare plant is taken with ideal sensors); ``model``: the nominal plant
     model the controller gets (default loaded from ``spec.robot``, never the machine)."""
-    from hydro_dynamics.feedforward import load_feedforward
-    from hydro_sim.disturbances import make_disturbance
-    from hydro_sim.plant import load_plant
-
-    from .registry import make_controller
-    from .trajectories import make_reference
-
     machine = plant if plant is not None else load_machine(spec)
-    model = model if model is not None else load_plant(spec.robot, spec.dt)
+    model = model if model is not None else load_model(spec.robot, spec.dt)
     controller = make_controller(spec.controller, model, dict(spec.gains), spec.dt * spec.every)
     feedforward = load_feedforward(spec.robot, spec.method).compute if controller.needs_feedforward else None
     reference = make_reference(model, spec.trajectory, q0=spec.initial or None)
