@@ -233,7 +233,6 @@ def test_motor_speed_at_constant_opening():
     assert out.p_a[4] == pytest.approx(half, rel=5e-3) and out.p_b[4] == pytest.approx(half, rel=5e-3)   # observed 3.5e-4
 
 
-@pytest.mark.slow
 def test_port_relief_limits_pressure_and_keeps_the_power_balance():
     """Closed valve, a 9 kN push on the rod (p_A would settle at ~36 bar): with port reliefs cracking at
     30 bar, p_A stays within the relief's pressure rise above cracking, oil leaves to tank and the
@@ -242,7 +241,7 @@ def test_port_relief_limits_pressure_and_keeps_the_power_balance():
                   cyl__relief={"cracking_pressure": 3.0e6, "pressure_rise": 2.0e5, "rated_flow": 3.0e-3})
     plant.external_force = 9000.0
     pressures = []
-    for _ in range(4000):
+    for _ in range(1000):               # 0.1 s: the relief cracks after 7 steps, the piston yields 1 mm by 38
         plant.step([0.0])
         pressures.append(plant.outputs().p_a[0])
     assert max(pressures) < 3.0e6 + 2.0e5 + 1e4 and max(pressures) > 3.0e6

@@ -174,13 +174,16 @@ def test_legs_driven_into_both_end_stops_stay_at_them(fast):
     which leaves the workspace, killed the plant with a traceback.)"""
     plant = PlatformPlant(P, fast=fast)
     lengths = []
-    for volts, seconds in (((10.0, 10.0, 10.0), 3.0), ((-10.0, -10.0, -10.0), 4.0), ((10.0, -10.0, -10.0), 2.0)):
+    # all legs reach the upper stop 1.69 s after the start and the lower one 2.34 s after the reversal:
+    # each phase lasts ~0.5 s longer, resting on the stop
+    out, back, one = 2.2, 3.0, 1.0
+    for volts, seconds in (((10.0, 10.0, 10.0), out), ((-10.0, -10.0, -10.0), back), ((10.0, -10.0, -10.0), one)):
         for _ in range(round(seconds / plant.dt)):
             plant.step(np.array(volts))
             lengths.append(P.leg_lengths(plant.y[:3], check=False))
         assert np.all(np.isfinite(plant.y))
     lengths = np.array(lengths)
-    n1, n2 = round(3.0 / plant.dt), round(7.0 / plant.dt)
+    n1, n2 = round(out / plant.dt), round((out + back) / plant.dt)
     assert lengths.min() >= P.min_length - 1e-9 and lengths.max() <= P.max_length + 1e-9
     assert lengths[n1 - 1].min() == pytest.approx(P.max_length, abs=1e-6)      # all out, on the upper stop
     assert lengths[n2 - 1].max() == pytest.approx(P.min_length, abs=1e-6)      # all in, on the lower stop
