@@ -171,6 +171,20 @@ def test_a_frame_every_n_steps_gives_the_n_references_after_it_at_once():
     assert all(q is None for s, img, q in seen if s % 5)                        # no timing-dependent input
 
 
+def test_the_first_reference_can_wait_for_the_first_frame():
+    """start_waits (PBVS, lockstep): the reference of the first step goes out only with those after the
+    first frame, so the plant waits at step 0 re-sending its state (and the camera its frame) until a
+    frame has been processed; a repeated state before that re-sends nothing."""
+    seen = []
+    core = StepCore(Port("joints", every=5), (Port("frame", every=5),), lead=1, start_waits=True,
+                    compute=lambda step, t, inputs: seen.append(step) or f"ref{step + 1}",
+                    start=lambda s, t, q: [f"ref{s}"])
+    assert core.offer("joints", 0, 0.0, "q0") == []
+    assert core.offer("joints", 0, 0.0, "q0") == []                              # re-sent: still nothing
+    assert [e.value for e in core.offer("frame", 0, 0.0, "img0")] == ["ref0", "ref1", "ref2", "ref3", "ref4", "ref5"]
+    assert [e.value for e in core.offer("joints", 0, 0.0, "q0")] == ["ref0", "ref1"]
+
+
 def test_a_frame_that_never_comes_is_given_up_after_its_timeout():
     core, seen = pbvs(timeout=2.0)
     core.offer("joints", 0, 0.0, "q0", now=10.0)

@@ -104,7 +104,10 @@ class StepCore:
     and the ports' values of ``step`` by name (None where a port is not required at that step, timed
     out, or — realtime — absent) and returns the output of step + lead (None: nothing to send).
     ``start(step, t, clock_value)`` runs on the first state and returns the outputs of steps
-    step … step + lead − 1 (a source's first references) as a list."""
+    step … step + lead − 1 (a source's first references) as a list; ``start_waits``: they go out
+    only with the first computed step's output (PBVS: the plant then waits at its first step,
+    re-sending that state — and the camera that frame — until the first frame has been processed, so
+    a frame a reader matched too late for is rendered again, not lost)."""
     clock: Port
     ports: tuple = ()
     compute: Callable = None
@@ -119,6 +122,7 @@ class StepCore:
     on_stale: Callable | None = None
     report: Callable | None = None
     buffer: int = 256
+    start_waits: bool = False
     counts: Counter = field(default_factory=Counter)
 
     def __post_init__(self):
@@ -144,6 +148,7 @@ class StepCore:
         self.held = None
         self._sent: dict[int, Emit] = {}
         self._since: dict[int, float] = {}      # step → wall time the clock reached it (timeouts)
+        self._first: list[Emit] = []            # start outputs waiting for the first computed step
 
     # -- inputs ---------------------------------------------------------------------------------------
     def offer(self, name: str, step: int, t: float, value, now: float = 0.0) -> list[Emit]:
@@ -218,7 +223,11 @@ class StepCore:
         if self.start is not None and len(firsts) != self.lead:
             raise StepError(f"start must return {self.lead} outputs (steps {step} … {step + self.lead - 1}), "
                             f"got {len(firsts)}")
-        return [self._keep(Emit(step + i, self._time(step + i), v)) for i, v in enumerate(firsts) if v is not None]
+        firsts = [Emit(step + i, self._time(step + i), v) for i, v in enumerate(firsts) if v is not None]
+        if self.start_waits:
+            self._first = firsts
+            return []
+        return [self._keep(e) for e in firsts]
 
     # -- lockstep -------------------------------------------------------------------------------------
     def _advance(self, now: float) -> list[Emit]:
@@ -231,7 +240,8 @@ class StepCore:
             self.next = j + 1
             self._since.pop(j, None)
             if emit is not None:
-                out.append(self._keep(emit))
+                out += [self._keep(e) for e in self._first] + [self._keep(emit)]
+                self._first = []
         self._prune()
         return out
 

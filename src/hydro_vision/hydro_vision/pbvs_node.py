@@ -68,7 +68,7 @@ class PbvsNode(Node):
         self.host.virtual("frame", every=every, timeout=timeout)
         self.host.start(self.out.publish, QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE),
                         compute=self._compute, start=lambda step, t, q: [self.servo.begin(step, q)],
-                        mode=self.mode, lead=1, dt=1.0 / self.rate)
+                        mode=self.mode, lead=1, dt=1.0 / self.rate, start_waits=self.mode == "lockstep")
         self.get_logger().info(f"{config.robot}: PBVS ({planner}), a frame every {every} steps, {self.mode}")
 
     def _on_info(self, msg):
