@@ -11,7 +11,7 @@ OUT    ?= results
 export AMENT_PREFIX_PATH := $(abspath $(VENV))
 unexport _ROS_WHEELS_BOOTSTRAP_COMPLETE
 
-.PHONY: venv dev demo test test-fast bench soak urdf screenshots browser clean
+.PHONY: venv dev demo test test-fast bench soak stalls urdf screenshots browser clean
 
 venv: $(VENV)/.hydro-installed
 
@@ -96,6 +96,12 @@ bench: venv
 # killed and restarted twice (issue 13; not part of make test)
 soak: venv
 	$(PY) bench/soak.py
+
+# 50 starts of the four-process lockstep loop (platform3_closed_loop), nodes in a random order with
+# random delays, beside a CPU burner per core: a start not at step 200 within 30 s is a stall (issue 20;
+# not part of make bench or make test). STALLS_ARGS: more options, e.g. --starts 10 --seed 3
+stalls: venv
+	$(PY) bench/startup_stalls.py --burn $(STALLS_ARGS)
 
 urdf: venv
 	$(PY) tools/gen_urdf.py
