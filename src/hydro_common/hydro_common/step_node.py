@@ -121,8 +121,13 @@ class StepHost:
         return on_message
 
     def _send(self, emits) -> None:
-        for emit in emits:
-            self.publish(emit)
+        try:
+            for emit in emits:
+                self.publish(emit)
+        except Exception:
+            if self.node.context.ok():
+                raise
+            # else: the context went down under a publish (Ctrl-C / SIGTERM): a clean stop
 
     def _report(self, kind: str, reason: str) -> None:
         self.health.count(kind, reason)
