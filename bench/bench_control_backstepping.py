@@ -10,8 +10,9 @@ import time
 
 import numpy as np
 
-from hydro_control.backstepping import BacksteppingController, load_gains
+from hydro_control.backstepping import BacksteppingController
 from hydro_control.base import Measurement
+from hydro_control.registry import load_gains
 from hydro_sim.plant import load_plant
 
 
@@ -28,7 +29,7 @@ def time_updates(name, steps=1000, repeats=3):
     samples = []
     for _ in range(repeats):
         plant = load_plant(name, dt=1e-3)
-        ctrl = BacksteppingController(plant, load_gains(name), dt=1e-3)
+        ctrl = BacksteppingController(plant, load_gains("backstepping", robot=name), dt=1e-3)
         ref = reference_for(plant)
         for k in range(steps):
             m = Measurement.from_plant(plant)

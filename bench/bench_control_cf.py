@@ -8,7 +8,7 @@ import numpy as np
 from hydro_control.base import Measurement
 from hydro_control.calibration import calibrate
 from hydro_control.computed_force import PlatformFeedforward
-from hydro_control.mccpm import make_controller
+from hydro_control.registry import make_controller
 from hydro_dynamics.parallel import platform_trajectory
 from hydro_sim.plant import load_plant
 

@@ -181,7 +181,7 @@ def test_every_controller_runs_on_the_model_and_the_measurements_alone(name, rob
     """Each controller, built on a model that refuses every access to simulation state, closes the
     loop on a machine (with the typical mismatch where it applies) through its measurements."""
     import numpy as np
-    from hydro_control.registry import make_controller, read_gains
+    from hydro_control.registry import load_gains, make_controller
     from hydro_control.runner import run_closed_loop
     from hydro_control.trajectories import make_reference
     from hydro_sim.mismatch import machine_description
@@ -189,7 +189,7 @@ def test_every_controller_runs_on_the_model_and_the_measurements_alone(name, rob
     from hydro_sim.sensors import Machine
 
     model = load_plant(robot)
-    merged = read_gains(name, None, robot)
+    merged = load_gains(name, robot=robot)
     merged.update(gains or {})
     controller = make_controller(name, _ModelOnly(model), merged, model.dt)
     mismatch = "friction=x2,valve_flow_gain=-15%"

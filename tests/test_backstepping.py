@@ -5,8 +5,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from hydro_control.backstepping import BacksteppingController, load_gains, thrust_model
+from hydro_control.backstepping import BacksteppingController, thrust_model
 from hydro_control.base import GainError, Measurement
+from hydro_control.registry import load_gains
 from hydro_sim.actuator import load_flow, port_flows
 from hydro_sim.plant import load_plant
 
@@ -39,7 +40,7 @@ def run(plant, ctrl, reference, seconds, event=None):
 @pytest.fixture(scope="module")
 def sine_run():
     plant = load_plant("pbvs_arm5", dt=DT)
-    ctrl = BacksteppingController(plant, load_gains("pbvs_arm5"), dt=DT)
+    ctrl = BacksteppingController(plant, load_gains("backstepping", robot="pbvs_arm5"), dt=DT)
     return plant, ctrl, run(plant, ctrl, sines, 4.0)
 
 
@@ -66,7 +67,7 @@ def test_saturation_respected_in_normal_and_forced_runs(sine_run):
     plant, ctrl, log = sine_run
     assert np.all(np.abs(log["volts"]) <= plant.hyd.input_range + 1e-12)
     fast = load_plant("pbvs_arm5", dt=DT)
-    c = BacksteppingController(fast, load_gains("pbvs_arm5"), dt=DT)
+    c = BacksteppingController(fast, load_gains("backstepping", robot="pbvs_arm5"), dt=DT)
     amp = np.array([1.5, 0.0, 0.0, 0.0, 0.0])                       # 1.5 rad at 3 rad/s on the swing
     flog = run(fast, c, lambda t: sines(t, amp, np.full(5, 2.0)), 0.5)
     assert flog["sat"][:, 0].any(), "the forced run must saturate the swing valve"
@@ -118,7 +119,7 @@ def test_thrust_rate_model_matches_the_plant():
 
 def test_payload_regressor_is_the_payload_dynamics():
     plant = load_plant("pbvs_arm5", dt=DT)
-    ctrl = BacksteppingController(plant, load_gains("pbvs_arm5"), dt=DT)
+    ctrl = BacksteppingController(plant, load_gains("backstepping", robot="pbvs_arm5"), dt=DT)
     rng = np.random.default_rng(3)
     q, qd, qdd = rng.uniform(-0.5, 0.1, 5), rng.normal(size=5), rng.normal(size=5)
     bare = pin.rnea(ctrl.pin_model, ctrl.pin_data, q, qd, qdd).copy()
@@ -130,7 +131,7 @@ def test_payload_regressor_is_the_payload_dynamics():
 
 def test_adaptation_bounded_under_wrong_estimate_and_payload_change():
     plant = load_plant("pbvs_arm5", dt=DT)
-    gains = dict(load_gains("pbvs_arm5"), payload_initial=5.0, gamma_payload=200.0)   # true payload: 0
+    gains = dict(load_gains("backstepping", robot="pbvs_arm5"), payload_initial=5.0, gamma_payload=200.0)   # true payload: 0
     ctrl = BacksteppingController(plant, gains, dt=DT)
 
     def add_payload(p, k):
@@ -165,7 +166,7 @@ def test_bad_gain_refused_naming_the_key(gains, key):
 def test_hdhsm7_short_drive_run():
     from hydro_control.experiments.hdhsm_tracking import drive_reference
     plant = load_plant("hdhsm7", dt=DT)
-    ctrl = BacksteppingController(plant, load_gains("hdhsm7"), dt=DT)
+    ctrl = BacksteppingController(plant, load_gains("backstepping", robot="hdhsm7"), dt=DT)
     log = run(plant, ctrl, lambda t: drive_reference(plant.robot, t), 0.5)
     err = np.abs(log["e"]).max(axis=0)
     # observed max over 0–0.5 s: H1 1.7e-2 rad, H4 1.3e-2, H7 2.5e-2, the others ≤ 1e-3
@@ -207,7 +208,7 @@ def test_the_thrust_rate_feedforward_is_what_tracks(sine_run):
     2.5e-5 → 1.3e-4 rad (5.1×) and 1.06e-3 → 3.2e-3 (3.1×); RMS z3 0.19 → 0.70 N·m, 0.086 → 0.17."""
     _, _, full = sine_run
     plant = load_plant("pbvs_arm5", dt=DT)
-    ablated = run(plant, _WithoutFdot(plant, load_gains("pbvs_arm5"), dt=DT), sines, 4.0)
+    ablated = run(plant, _WithoutFdot(plant, load_gains("backstepping", robot="pbvs_arm5"), dt=DT), sines, 4.0)
     half = len(full["t"]) // 2
     err = lambda log: np.abs(log["e"][half:]).max(axis=0)                        # noqa: E731
     z3 = lambda log: np.sqrt(np.mean(log["z3"][half:] ** 2, axis=0))            # noqa: E731

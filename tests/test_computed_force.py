@@ -14,9 +14,10 @@ import yaml
 
 from hydro_control.base import GainError, Measurement
 from hydro_control.calibration import calibrate, leg_bench, steady_velocity
-from hydro_control.computed_force import ComputedForceControl, PlatformFeedforward, VelocityControl, load_gains
+from hydro_control.computed_force import ComputedForceControl, PlatformFeedforward, VelocityControl
 from hydro_control.experiments import thesis_table45 as X
-from hydro_control.mccpm import ComputedForceMCCPM, contour_error, make_controller
+from hydro_control.mccpm import ComputedForceMCCPM, contour_error
+from hydro_control.registry import load_gains, make_controller
 from hydro_control.runner import run_closed_loop
 
 
@@ -226,7 +227,7 @@ def test_bad_gain_refused_with_its_name(base, tmp_path):
     bad = tmp_path / "cf.yaml"
     bad.write_text(yaml.safe_dump({"gains": {"k1": "banana", "Kp": 20.0}}))
     with pytest.raises(GainError, match="k1"):
-        load_gains(bad, model, cal)
+        load_gains("computed_force", bad, model=model, calibration=cal)
     with pytest.raises(GainError, match="Kv"):
         make_controller("velocity+mccpm", model, {"Kv": -3.0}, calibration=cal)
 

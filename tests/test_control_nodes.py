@@ -71,7 +71,8 @@ def test_gain_parameters_apply_a_valid_value_and_refuse_a_bad_one_with_the_reaso
     ctrl.wait_for_output(lambda text: "gains changed" in text and "position_kp" in text, 10, "'gains changed'")
     assert get_gain() == 0.55
     bad = set_gain(-1.0)
-    assert not bad.successful and "position_kp" in bad.reason and "outside" in bad.reason, bad.reason
+    # the schema's message, as a gains file or a mapping gets it (tests/test_gains.py)
+    assert not bad.successful and bad.reason == "gains.position_kp: must be within [0, 1000], got -1.0", bad.reason
     assert get_gain() == 0.55                                       # the old value kept
     assert ctrl.proc.poll() is None
 
@@ -225,18 +226,25 @@ def test_trajectory_node_follows_a_joint_trajectory_and_rejects_malformed_ones(l
 
 
 def test_combined_controllers_read_every_default_gains_file():
-    """'computed_force+mccpm' through the registry (the controller node's path) has the calibrated
-    k1, k2 of computed_force.yaml and the Kv, Kiv of mccpm.yaml — the same gains as the experiments'
-    hydro_control.mccpm.make_controller — not the placeholder k1 of the class."""
-    from hydro_control import mccpm, registry
-    from hydro_sim.plant import load_plant
-    model = load_plant("platform3")
-    a = registry.make_controller("computed_force+mccpm", model).gains
-    b = mccpm.make_controller("computed_force+mccpm", model).gains
-    assert a.keys() == b.keys()
-    assert all(np.array_equal(a[k], b[k]) for k in a), {k: (a[k], b[k]) for k in a}
+    """'computed_force+mccpm' through the registry (the controller node's path, the experiments')
+    has the gains of computed_force.yaml and mccpm.yaml as the two files say them, k1 and k2
+    calibrated on the model — not the placeholder k1 of the class."""
+    import yaml
+    from hydro_common.paths import config_directory
+    from hydro_control import registry
     from hydro_control.calibration import calibrate
-    assert np.array_equal(a["k1"], calibrate(model)["k1"])       # calibrated, not the class's placeholder
+    from hydro_sim.model import load_model
+    model = load_model("platform3")
+    a = registry.make_controller("computed_force+mccpm", model).gains
+    folder = config_directory("hydro_control") / "controllers"
+    files = {**yaml.safe_load((folder / "computed_force.yaml").read_text())["gains"],
+             **yaml.safe_load((folder / "mccpm.yaml").read_text())["gains"]}
+    assert files["k1"] == files["k2"] == "calibrate" and {"Kv", "Kiv", "Kp"} <= set(files)
+    cal = calibrate(model)
+    expected = {k: (cal[k] if v == "calibrate" else v) for k, v in files.items()}
+    assert set(expected) <= set(a)
+    assert all(np.array_equal(a[k], expected[k]) for k in expected), {k: (a[k], expected[k]) for k in expected}
+    assert not np.array_equal(a["k1"], 50.0)                        # calibrated, not the class's placeholder
 
 
 @pytest.mark.dds
@@ -384,4 +392,4 @@ def test_start_time_gain_parameters_apply_and_a_bad_one_stops_the_node_with_its_
     worse = launch("hydro_control", "controller_node", "-p", "robot:=pbvs_arm5", "-p", "controller:=pid_position",
                    "-p", "gains.position_kp:=-5.0")
     assert worse.wait_exit(60) == 2, worse.log()
-    assert "gains.position_kp" in worse.log() and "outside" in worse.log() and "Traceback" not in worse.log()
+    assert "gains.position_kp: must be within [0, 1000], got -5.0" in worse.log() and "Traceback" not in worse.log()

@@ -15,7 +15,7 @@ import pytest
 from hydro_control.calibration import calibrate
 from hydro_control.experiments import thesis_table45 as X
 from hydro_control.mccpm import VelocityMCCPM
-from hydro_control.registry import read_gains, resolve_gains
+from hydro_control.registry import load_gains
 from hydro_control.runner import run_closed_loop
 
 
@@ -33,7 +33,7 @@ class Decoupled(VelocityMCCPM):
 def setup():
     scale = float(np.mean(calibrate(X.make_plant("platform3"))["k1"])) / 1000.0 / X.THESIS_K1_MM
     model = X.make_plant("platform3-thesis-valves", valve_scale=scale)
-    gains = resolve_gains(read_gains("velocity+mccpm", None, "platform3"), model, calibrate(model))
+    gains = load_gains("velocity+mccpm", model=model, robot="platform3", calibration=calibrate(model))
     return scale, model, gains
 
 

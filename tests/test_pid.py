@@ -12,8 +12,8 @@ import pytest
 from hydro_control import tuning
 from hydro_control.base import GainError, Measurement
 from hydro_control.experiments import hydroid_pid as X
-from hydro_control.pid import PIDController, PIDForce, PIDPosition, load_gains
-from hydro_control.registry import make_controller
+from hydro_control.pid import PIDController, PIDForce, PIDPosition
+from hydro_control.registry import load_gains, make_controller
 from hydro_control.runner import run_closed_loop
 from hydro_sim.plant import load_plant
 
@@ -54,7 +54,7 @@ def test_position_step_converges_with_the_seed_bench_gains():
 def test_force_step_converges_with_the_seed_simulation_gains():
     plant = bench()
     f0 = plant.measured_force()
-    ctrl = PIDForce(plant, load_gains("pid_force"), target=lambda t: 30.0 if t >= 0.1 else f0)
+    ctrl = PIDForce(plant, load_gains("pid", "pid_force"), target=lambda t: 30.0 if t >= 0.1 else f0)
     log = run_closed_loop(plant, ctrl, lambda t: np.array([[plant.y[0]], [0.0], [0.0]]), 3000)
     force = plant.spring * (log["q"][:, 0] - plant.spring_zero)
     m = X.step_metrics(log["t"], force, f0, 30.0)
@@ -147,7 +147,7 @@ def run_with_switch(ctrl, plant, t_switch, steps, reference, make_fresh=False):
 
 
 def test_bumpless_switch_from_position_to_force():
-    gains = {**BENCH_POSITION, **{k: v for k, v in load_gains("pid_force").items() if k.startswith("force_")}}
+    gains = {**BENCH_POSITION, **{k: v for k, v in load_gains("pid", "pid_force").items() if k.startswith("force_")}}
     jumps, final = {}, {}
     for fresh in (False, True):
         plant = bench()
@@ -167,7 +167,7 @@ def test_bumpless_switch_from_position_to_force():
 
 def test_bumpless_switch_back_to_position_holds():
     plant = bench()
-    ctrl = PIDForce(plant, load_gains("pid_force"), target=30.0)
+    ctrl = PIDForce(plant, load_gains("pid", "pid_force"), target=30.0)
     run_closed_loop(plant, ctrl, lambda t: np.array([[plant.y[0]], [0], [0]]), 1500)
     u_before = ctrl.last_output.copy()
     x_switch = float(plant.y[0])
@@ -196,10 +196,10 @@ def test_bad_gain_refused_naming_the_key_and_old_value_kept():
 
 def test_gains_files_hold_the_seed_gains_and_load_through_the_registry():
     plant = bench()
-    assert load_gains("pid_position")["position_kp"] == 0.4
-    assert load_gains("pid_force")["force_kp"] == 4.4
-    assert load_gains("pid_position_bench")["position_ki"] == 1.11
-    assert load_gains("pid_force_bench")["force_kp"] == 22.5
+    assert load_gains("pid", "pid_position")["position_kp"] == 0.4
+    assert load_gains("pid", "pid_force")["force_kp"] == 4.4
+    assert load_gains("pid", "pid_position_bench")["position_ki"] == 1.11
+    assert load_gains("pid", "pid_force_bench")["force_kp"] == 22.5
     pos = make_controller("pid_position", plant)
     force = make_controller("pid_force", plant)
     assert isinstance(pos, PIDPosition) and pos.mode == "position" and pos.gains["position_kd"] == 1.0

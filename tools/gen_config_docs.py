@@ -66,22 +66,25 @@ def section(title: str, text: str, model, prefix: str = "", stop=None) -> str:
 
 def gains_section() -> str:
     parts = ["## Controller gains — `config/controllers/*.yaml`\n",
-             "Read by `hydro_control.registry.read_gains_file` (the controller node, the experiments, the tests). "
-             "A file has two keys: `gains` (a mapping of gain names to values, for every robot) and `robots` "
-             "(`<robot>: {…}`, the same gains overriding `gains` for that robot). A value is one number, or a list "
-             "with one number per actuator; `k1` and `k2` may be `calibrate` (identified on the plant at start, "
-             "`hydro_control.calibration`). Each file is validated against its family's gains below "
-             "(`registry.GAINS_FILES`); the controller checks the values again when they are set (also at run "
-             "time through `ros2 param set`) and checks relations between gains (e.g. `payload_min ≤ "
-             "payload_max`).\n"]
+             "Read by `hydro_control.registry.load_gains` (the controller node, the in-process runner, the "
+             "experiments, the tests: `make_controller`). A file has two keys: `gains` (a mapping of gain names to "
+             "values, for every robot) and `robots` (`<robot>: {…}`, the same gains overriding `gains` for that "
+             "robot). A value is one number, or a list with one number per actuator; the gains marked 'calibrate' "
+             "below (`k1`, `k2`) may be `calibrate` (identified at start on the controller's nominal model by "
+             "`hydro_control.calibration`; `hydro calibrate` identifies them on the machine). Each file is "
+             "validated against its family's gains below (`registry.GAINS_FILES`), and the same schema checks "
+             "gains given as a mapping and at run time (`ros2 param set`, `Controller.set_gains`); the "
+             "controller checks only relations between gains (e.g. `payload_min ≤ payload_max`) and one value "
+             "or one per actuator.\n"]
     files = {}
     for stem, family in registry.GAINS_FILES.items():
         files.setdefault(family, []).append(f"`{stem}.yaml`")
     for family in registry.FAMILIES:
         model = registry.gains_schema(family).model_fields["gains"].annotation
         rows = [(k, *rest) for k, *rest in reference_rows(model)]
-        module, attr = registry.FAMILIES[family]
-        parts.append(f"### {family} — {', '.join(files.get(family, []))}\n\n`{module}.{attr}`\n\n{table(rows)}\n")
+        owner = registry.FAMILIES[family]
+        parts.append(f"### {family} — {', '.join(files.get(family, []))}\n\n`{owner.__module__}.{owner.__qualname__}.GAINS`"
+                     f"\n\n{table(rows)}\n")
     return "\n".join(parts)
 
 

@@ -237,7 +237,7 @@ def cmd_calibrate(args) -> int:
     identifies on its nominal model)."""
     from hydro_control.base import GainError  # deferred: the controllers and plants
     from hydro_control.calibration import calibrate, comparison_table  # deferred: the controllers and plants
-    from hydro_control.registry import CALIBRATED, model_name, read_gains, resolve_gains  # deferred: the controllers and plants
+    from hydro_control.registry import CALIBRATED, load_gains  # deferred: the controllers and plants
     from hydro_sim.mismatch import describe, machine_description, parse  # deferred: the controllers and plants
     from hydro_sim.model import load_model  # deferred: the controllers and plants
     from hydro_sim.sensors import sensor_names  # deferred: the controllers and plants
@@ -253,7 +253,7 @@ def cmd_calibrate(args) -> int:
         if sensors not in sensor_names(machine[1]):
             raise ModelError(f"no sensor set {sensors!r} (available: {', '.join(sensor_names(machine[1]))})")
         result = calibrate(model, machine=machine, sensors=None if sensors == "ideal" else sensors)
-        gains = resolve_gains(read_gains(args.controller, None, model_name(model)), model, result)
+        gains = load_gains(args.controller, model=model, calibration=result)
     except (ModelError, GainError, TypeError) as exc:
         print(f"hydro calibrate: {exc}", file=sys.stderr)
         return 2
@@ -268,7 +268,8 @@ def cmd_calibrate(args) -> int:
         print(comparison_table(result))
     print("k1 (V per m/s or rad/s): " + ", ".join(f"{x:.4g}" for x in result["k1"]))
     print("k2 (V per N or N·m):     " + ", ".join(f"{x:.4g}" for x in result["k2"]))
-    print(f"wrote {out}: controller_node --ros-args -p controller:={args.controller} -p gains:={out}")
+    print(f"wrote {out}: hydro run hydro_control controller_node --ros-args -p robot:={args.robot} "
+          f"-p controller:={args.controller} -p gains:={out}")
     return 0
 
 

@@ -110,9 +110,8 @@ from hydro_sim.actuator import (MOTOR, actuator_force, bulk_modulus, chamber_vol
 from hydro_sim.transmission import transmission
 
 from .base import Controller, Gain, GainError, Measurement
-from .registry import read_gains_file
 
-__all__ = ["BacksteppingController", "load_gains", "thrust_model", "flow_to_opening"]
+__all__ = ["BacksteppingController", "thrust_model", "flow_to_opening"]
 
 
 # -- the actuator side, compiled: one call per update for all actuators -------------------------------
@@ -164,12 +163,6 @@ def flow_to_opening(P, fluid, q, p_a, p_b, p_s, w_a, w_b, u, achieved, saturated
     for i in range(q.shape[0]):
         ui, qi, si = valve_opening_for_flow(P[i], q[i], p_a[i], p_b[i], p_s, f, w_a[i], w_b[i])
         u[i], achieved[i], saturated[i] = ui, qi, si
-
-
-def load_gains(robot: str, path=None) -> dict:
-    """The gains for ``robot`` from config/controllers/backstepping.yaml (``gains`` overlaid by the
-    robot's section under ``robots``; hydro_control.registry.read_gains_file)."""
-    return read_gains_file(path or "backstepping", robot, "backstepping")
 
 
 class BacksteppingController(Controller):

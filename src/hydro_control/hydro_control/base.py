@@ -2,8 +2,8 @@
 
 A controller is a plain class: ``Controller(model, gains, dt)``, ``reset()``, and a pure
 ``update(measurement, reference, feedforward) -> volts`` for one control step. ``model`` is the
-*nominal* model of the robot — a plant object of :func:`hydro_sim.plant.load_plant` loaded from the
-robot's description, never the machine the plant simulates (which may differ: hydro_sim.mismatch).
+*nominal* model of the robot — :func:`hydro_sim.model.load_model` of the robot's description (a
+plant's ``model`` in tests), never the machine the plant simulates (which may differ: hydro_sim.mismatch).
 The controllers use its robot or platform model, its :class:`~hydro_sim.hydraulics.HydraulicSystem`
 (actuator records, fluid, valve input ranges) and its transmissions (:meth:`actuator_lengths`);
 they never step it or read its state (tests/test_architecture.py). :meth:`Controller.control` is
@@ -20,11 +20,16 @@ contract, docs/topics.md):
 """
 from __future__ import annotations
 
-import difflib
+import array
+import functools
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Annotated, Any, NamedTuple
 
 import numpy as np
+from pydantic import AfterValidator, create_model
+from pydantic_core import PydanticCustomError
+
+from hydro_common.schema import Schema, field, validate
 
 from .estimation import DEFAULT_TIME_CONSTANT, VelocityEstimator
 
@@ -56,13 +61,79 @@ class GainError(ValueError):
 
 
 class Gain(NamedTuple):
-    """One entry of a controller's GAINS table: the declaration of a gain (the gains files' schema
-    and docs/CONFIG.md are generated from these tables, hydro_control.registry)."""
+    """One entry of a controller's GAINS table: the declaration of a gain. The gains' schema
+    (:func:`gains_model`: the one check of a gain's type and range, for gains files, mappings and
+    :meth:`Controller.set_gains` alike) and docs/CONFIG.md are generated from these tables.
+    ``calibrate``: the value may be ``calibrate`` in a gains file — identified on the controller's
+    model when the gains are loaded (hydro_control.registry.load_gains, hydro_control.calibration)."""
     default: float
     lower: float
     upper: float
     unit: str = ""
     doc: str = ""
+    calibrate: bool = False
+
+
+#: the value of a gain with ``Gain.calibrate`` that the calibration identifies at load
+CALIBRATE = "calibrate"
+
+
+def _plain(value):
+    """A gain value as YAML gives it: arrays and tuples as lists, numpy scalars as Python numbers."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (list, tuple, array.array)):
+        return [v.item() if isinstance(v, np.generic) else v for v in value]
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def _gain_check(gain: Gain):
+    """The check of one gain's value: a number or a non-empty list of numbers (one per actuator),
+    each finite and within [lower, upper], or ``calibrate`` where the gain allows it."""
+    def check(value):
+        value = _plain(value)
+        if gain.calibrate and value == CALIBRATE:
+            return value
+        values = value if isinstance(value, list) else [value]
+        if not values or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+            also = ", or 'calibrate'" if gain.calibrate else ""
+            hint = ""
+            if isinstance(value, str):
+                try:
+                    float(value)
+                    hint = " (YAML 1.1 reads 1e4 as a string: write 1.0e+4)"
+                except ValueError:
+                    pass
+            raise PydanticCustomError("gain_type", "expected a number or a list of numbers (one per actuator)"
+                                      + also + ", got {got}" + hint, {"got": repr(value)})
+        for v in values:
+            if not (np.isfinite(v) and gain.lower <= v <= gain.upper):
+                raise PydanticCustomError("gain_range", "must be within [{lo}, {hi}], got {got}",
+                                          {"lo": f"{gain.lower:g}", "hi": f"{gain.upper:g}", "got": repr(v)})
+        return value
+    return check
+
+
+@functools.lru_cache(maxsize=None)
+def gains_model(owner) -> type[Schema]:
+    """The schema of a mapping of ``owner.GAINS`` (a controller class, or any class with a GAINS
+    table): unknown keys (with the nearest name), types and ranges."""
+    fields = {key: (Annotated[Any, AfterValidator(_gain_check(g))],
+                    field(g.default, unit=g.unit, desc=g.doc, range_doc=f"[{g.lower:g}, {g.upper:g}]",
+                          type_doc="number, list or 'calibrate'" if g.calibrate else "number or list"))
+              for key, g in owner.GAINS.items()}
+    return create_model(f"Gains_{owner.__name__}", __base__=Schema, __doc__=f"Gains of {owner.__name__}.",
+                        **fields)
+
+
+def check_gains(owner, gains: dict, where: str = "gains") -> dict:
+    """``gains`` checked against the schema of ``owner.GAINS`` (:func:`gains_model`) — the one range
+    check of every gain, wherever it comes from — as the given keys with their values as YAML gives
+    them (lists, numbers, ``calibrate``). A bad one raises GainError naming the key and the value:
+    ``gains.Kp: must be within [0, 1000], got -1.0``, ``gains.K_p: unknown key (did you mean 'Kp'?)``
+    (``where``: the prefix, a file's ``path.yaml: gains`` or ``robots.<name>`` part)."""
+    checked = validate(gains_model(owner), dict(gains), where, error=GainError)
+    return {key: getattr(checked, key) for key in gains}
 
 
 class Controller:
@@ -90,26 +161,17 @@ class Controller:
         self.reset()
 
     def set_gains(self, gains: dict) -> None:
-        """Validate and apply gains (scalars or one value per actuator); raise GainError naming the
-        bad key and keep the old values."""
+        """Check and apply gains (scalars or one value per actuator): the GAINS schema
+        (:func:`check_gains`), then one value or one per actuator; raise GainError naming the bad
+        key and keep the old values. Subclasses add checks of relations between gains."""
         new = dict(self.gains)
-        for key, value in gains.items():
-            if key not in self.GAINS:
-                close = difflib.get_close_matches(str(key), list(self.GAINS), n=1)
-                hint = f"did you mean '{close[0]}'?" if close else f"known: {sorted(self.GAINS)}"
-                raise GainError(f"unknown gain '{key}' for {type(self).__name__} ({hint})")
-            lo, hi = self.GAINS[key].lower, self.GAINS[key].upper
-            items = value if isinstance(value, (list, tuple, np.ndarray)) else [value]
-            if any(isinstance(v, (bool, np.bool_, str, bytes)) or v is None for v in items):
-                raise GainError(f"gain '{key}' = {value!r}: a number or a list of numbers (one per actuator)")
-            try:
-                arr = np.asarray(value, dtype=float)
-            except (TypeError, ValueError):
-                raise GainError(f"gain '{key}' = {value!r}: a number or a list of numbers (one per actuator)") from None
-            if arr.ndim > 1 or (arr.ndim == 1 and arr.size not in (1, self.n)):
-                raise GainError(f"gain '{key}': one value or {self.n} (one per actuator), got {arr.size}")
-            if not np.all(np.isfinite(arr)) or np.any(arr < lo) or np.any(arr > hi):
-                raise GainError(f"gain '{key}' = {value!r} outside [{lo}, {hi}]")
+        for key, value in check_gains(type(self), gains).items():
+            if isinstance(value, str):
+                raise GainError(f"gains.{key}: 'calibrate' is identified when the gains are loaded on a model "
+                                "(hydro_control.registry.load_gains), give a number here")
+            arr = np.asarray(value, dtype=float)
+            if arr.ndim == 1 and arr.size not in (1, self.n):
+                raise GainError(f"gains.{key}: need one value or {self.n} (one per actuator), got {arr.size}")
             new[key] = arr if arr.ndim == 1 and arr.size > 1 else float(arr.reshape(-1)[0])
         self.gains = new
 

@@ -24,18 +24,17 @@ actual ones from ``Measurement.length`` / ``velocity``. Gains (SI):
 * ``k2`` — V per N;
 * ``Kp`` — 1/s (thesis: 20).
 
-k1 and k2 are identified on the plant by :mod:`hydro_control.calibration` (the gains file may say
-``calibrate``, see :func:`load_gains`), never copied from the thesis.
+k1 and k2 are identified by :mod:`hydro_control.calibration` on the controller's nominal model
+(the gains file may say ``calibrate``: hydro_control.registry.load_gains resolves it), or on the
+machine (``hydro calibrate``), never copied from the thesis.
 """
 from __future__ import annotations
-
 
 import numpy as np
 
 from hydro_dynamics.feedforward import PlatformFeedforward as SharedFeedforward
 
 from .base import Controller, Gain, Measurement
-from .registry import read_gains_file as _read_gains_file, resolve_gains
 
 
 class VelocityControl(Controller):
@@ -45,7 +44,7 @@ class VelocityControl(Controller):
 
     GAINS = {
         "k1": Gain(50.0, 1e-3, 1e4, "V/(m/s)", "valve volts per piston velocity (u = k1·ẋ_p^d); 'calibrate': "
-                   "identified on the plant (the default 50 is a placeholder)"),
+                   "identified on the controller's model (the default 50 is a placeholder)", calibrate=True),
         "Kp": Gain(20.0, 0.0, 1e3, "1/s", "position gain of ẋ_p^d = ẋ_d + Kp·(x_d − x) (thesis §4.2: 20)"),
     }
 
@@ -89,7 +88,8 @@ class ComputedForceControl(VelocityControl):
     """Computed-force control: u = k1·ẋ_p^d + k2·F_L (eq. 2.60), F_L = the F_ff row of ``feedforward``."""
 
     GAINS = dict(VelocityControl.GAINS, k2=Gain(0.0, 0.0, 10.0, "V/N", "valve volts per load force (u += k2·F_L); "
-                                                  "'calibrate': identified on the plant (thesis eq. 4.1)"))
+                                                  "'calibrate': identified on the controller's model (thesis eq. 4.1)",
+                                                  calibrate=True))
     needs_feedforward = True
 
     def force_term(self, feedforward):
@@ -113,14 +113,3 @@ class PlatformFeedforward:
     def __call__(self, reference) -> np.ndarray:
         return self._shared.compute(reference)
 
-
-# -- gains files ------------------------------------------------------------------------------------
-def read_gains_file(name_or_path) -> dict:
-    """The ``gains`` mapping of a gains YAML (hydro_control.registry.read_gains_file)."""
-    return _read_gains_file(name_or_path)
-
-
-def load_gains(name_or_path, model, calibration=None) -> dict:
-    """Gains of a file with every ``calibrate`` value (k1, k2) replaced by the result of
-    :func:`hydro_control.calibration.calibrate` on ``model`` (or the ``calibration`` given)."""
-    return resolve_gains(_read_gains_file(name_or_path), model, calibration)

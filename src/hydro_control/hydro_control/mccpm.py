@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from .base import Gain, Measurement
-from .computed_force import ComputedForceControl, VelocityControl, load_gains
+from .computed_force import ComputedForceControl, VelocityControl
 
 MCCPM_GAINS = {
     "Kv": Gain(10.0, 0.0, 1e3, "1/s", "gain on the contour error E_r (adds to Kp across the path)"),
@@ -45,8 +45,11 @@ def contour_error(e, v_actual, v_desired, v_min=1e-4):
     return e - (e @ v_hat) * v_hat
 
 
-class _MCCPM:
-    """Mixin: adds K_v·E_r + K_iv·∫E_r to the base controller's velocity command."""
+class MCCPM:
+    """Mixin: adds K_v·E_r + K_iv·∫E_r to the base controller's velocity command (GAINS: its own
+    gains, the ``mccpm`` family of config/controllers/mccpm.yaml)."""
+
+    GAINS = MCCPM_GAINS
 
     def reset(self) -> None:
         super().reset()
@@ -75,41 +78,12 @@ class _MCCPM:
         self.integral = integral
 
 
-class VelocityMCCPM(_MCCPM, VelocityControl):
+class VelocityMCCPM(MCCPM, VelocityControl):
     """velocity+mccpm: u = k1·(ẋ_p^d + K_v·E_r + K_iv·∫E_r)."""
     GAINS = dict(VelocityControl.GAINS, **MCCPM_GAINS)
 
 
-class ComputedForceMCCPM(_MCCPM, ComputedForceControl):
+class ComputedForceMCCPM(MCCPM, ComputedForceControl):
     """computed_force+mccpm: u = k1·(ẋ_p^d + K_v·E_r + K_iv·∫E_r) + k2·F_L."""
     GAINS = dict(ComputedForceControl.GAINS, **MCCPM_GAINS)
 
-
-#: the controller names of this family (the controller node's ``controller`` parameter)
-CONTROLLERS = {
-    "velocity": VelocityControl,
-    "computed_force": ComputedForceControl,
-    "velocity+mccpm": VelocityMCCPM,
-    "computed_force+mccpm": ComputedForceMCCPM,
-}
-
-#: gains files (config/controllers) each controller reads; later files override earlier ones
-GAIN_FILES = {
-    "velocity": ("velocity",),
-    "computed_force": ("computed_force",),
-    "velocity+mccpm": ("velocity", "mccpm"),
-    "computed_force+mccpm": ("computed_force", "mccpm"),
-}
-
-
-def make_controller(name: str, model, gains: dict | None = None, dt: float = 1e-3, calibration=None):
-    """A controller of this family by name, with the gains of its files (k1/k2 'calibrate' resolved
-    on ``model``, or from ``calibration``) overridden by ``gains``."""
-    if name not in CONTROLLERS:
-        raise KeyError(f"unknown controller {name!r} (known: {sorted(CONTROLLERS)})")
-    cls = CONTROLLERS[name]
-    merged = {}
-    for f in GAIN_FILES[name]:
-        merged.update(load_gains(f, model, calibration))
-    merged.update(gains or {})
-    return cls(model, merged, dt)

@@ -60,7 +60,6 @@ from numba import njit
 from hydro_sim.actuator import MOTOR, actuator_force
 
 from .base import Controller, Gain, Measurement
-from .registry import read_gains_file
 
 MODES = ("position", "force")
 # error scaling of the gain units: m → mm (rad → mrad) in position mode, N in force mode
@@ -254,9 +253,3 @@ class PIDForce(PIDController):
     """PID force control (starts in force mode); seed 002's simulation gains by default."""
     initial_mode = "force"
 
-
-# -- gain files ------------------------------------------------------------------------------------
-def load_gains(name) -> dict:
-    """The ``gains`` mapping of a gains YAML (a name under config/controllers or a path; the
-    registry's reader, which validates it against the PID gains)."""
-    return read_gains_file(name, controller="pid")

@@ -1,54 +1,75 @@
-"""The controllers by name, as the controller node and the experiments select them (no rclpy).
+"""The controllers by name and their gains: the one factory and the one gain loader (no rclpy).
 
-``make_controller(name, model, gains, dt)`` builds one; ``gains`` is a mapping, or the path or bare
-name of a YAML file in config/controllers (default: the controller's own file there) whose
-``gains:`` mapping is read. A gains file is validated against the schema generated from its
-controller family's GAINS table (:func:`gains_schema`; unknown keys with the nearest name, types,
-ranges; docs/CONFIG.md lists them), every value again by the controller (GainError names a bad
-key); the value ``calibrate`` (k1, k2 of the velocity/computed-force family) is identified on the
-model by :func:`hydro_control.calibration.calibrate` at start.
+* :func:`make_controller` ``(name, model, gains, dt)`` — the controller ``name`` of
+  :data:`CONTROLLERS` (a plain table of classes) on ``model`` (the nominal model:
+  hydro_sim.model.load_model) with the gains of :func:`load_gains`. The controller node, the
+  in-process runner, the experiments and the tests all build their controllers here.
+* :func:`load_gains` ``(controller, source, model=…, robot=…)`` — a gains file (a path, or a bare
+  name under config/controllers; default: the controller's own files, :data:`DEFAULT_FILES`) or a
+  mapping → the checked gains: the file's ``gains:`` overlaid by its ``robots: {<robot>: …}``
+  section, every ``calibrate`` (the gains declared ``Gain(…, calibrate=True)``: k1, k2 of the
+  velocity/computed-force family) identified by :func:`hydro_control.calibration.calibrate` on
+  ``model`` — the model the controller gets — or taken from a ``calibration`` already at hand.
+* The one check of a gain's name, type and range is the schema generated from its controller's
+  GAINS table (:func:`hydro_control.base.check_gains`; :func:`gains_schema` for a whole file; docs/CONFIG.md
+  lists them): a file, a mapping and a run-time :meth:`~hydro_control.base.Controller.set_gains`
+  get the same message, e.g. ``gains.Kp: must be within [0, 1000], got -1.0`` (a file's prefixed
+  with its path). The controllers check only relations between gains (``payload_min ≤ payload_max``).
 """
 from __future__ import annotations
 
 import functools
-import importlib
 from pathlib import Path
-from typing import Annotated, Any
 
 import numpy as np
 import yaml
-from pydantic import AfterValidator, create_model
-from pydantic_core import PydanticCustomError
+from pydantic import create_model
 
 from hydro_common.paths import config_directory
 from hydro_common.schema import Schema, field, validate
 
-from .base import Gain, GainError
+from .adaptive import AdaptiveComputedForce
+from .backstepping import BacksteppingController
+from .base import CALIBRATE, Controller, Gain, GainError, check_gains, gains_model
 from .calibration import calibrate
+from .computed_force import ComputedForceControl, VelocityControl
+from .mccpm import MCCPM, ComputedForceMCCPM, VelocityMCCPM
+from .pid import PIDController, PIDForce, PIDPosition
 
-#: name → (module, class, default gains file(s) in config/controllers; later files override earlier)
-CONTROLLERS = {
-    "velocity": ("hydro_control.computed_force", "VelocityControl", "velocity.yaml"),
-    "computed_force": ("hydro_control.computed_force", "ComputedForceControl", "computed_force.yaml"),
-    "velocity+mccpm": ("hydro_control.mccpm", "VelocityMCCPM", ("velocity.yaml", "mccpm.yaml")),
-    "computed_force+mccpm": ("hydro_control.mccpm", "ComputedForceMCCPM", ("computed_force.yaml", "mccpm.yaml")),
-    "pid_position": ("hydro_control.pid", "PIDPosition", "pid_position.yaml"),
-    "pid_force": ("hydro_control.pid", "PIDForce", "pid_force.yaml"),
-    "backstepping": ("hydro_control.backstepping", "BacksteppingController", "backstepping.yaml"),
-    "adaptive_computed_force": ("hydro_control.adaptive", "AdaptiveComputedForce", "adaptive_computed_force.yaml"),
+__all__ = ["CONTROLLERS", "DEFAULT_FILES", "FAMILIES", "GAINS_FILES", "CALIBRATED", "make_controller",
+           "load_gains", "read_gains_file", "controller_class", "gains_schema", "gain_table", "gains_path",
+           "model_name", "GainError"]
+
+#: name → controller class (the controller node's ``controller`` parameter, RunSpec.controller)
+CONTROLLERS: dict[str, type[Controller]] = {
+    "velocity": VelocityControl,
+    "computed_force": ComputedForceControl,
+    "velocity+mccpm": VelocityMCCPM,
+    "computed_force+mccpm": ComputedForceMCCPM,
+    "pid_position": PIDPosition,
+    "pid_force": PIDForce,
+    "backstepping": BacksteppingController,
+    "adaptive_computed_force": AdaptiveComputedForce,
 }
-
-
-#: the keys :func:`hydro_control.calibration.calibrate` identifies (value ``calibrate`` in a file)
-CALIBRATED = ("k1", "k2")
-#: gain families (one GAINS table each, docs/CONFIG.md) → (module, attribute path)
-FAMILIES = {
-    "velocity": ("hydro_control.computed_force", "VelocityControl.GAINS"),
-    "computed_force": ("hydro_control.computed_force", "ComputedForceControl.GAINS"),
-    "mccpm": ("hydro_control.mccpm", "MCCPM_GAINS"),
-    "pid": ("hydro_control.pid", "PIDController.GAINS"),
-    "backstepping": ("hydro_control.backstepping", "BacksteppingController.GAINS"),
-    "adaptive_computed_force": ("hydro_control.adaptive", "AdaptiveComputedForce.GAINS"),
+#: name → its default gains files in config/controllers (later files override earlier ones)
+DEFAULT_FILES: dict[str, tuple[str, ...]] = {
+    "velocity": ("velocity",),
+    "computed_force": ("computed_force",),
+    "velocity+mccpm": ("velocity", "mccpm"),
+    "computed_force+mccpm": ("computed_force", "mccpm"),
+    "pid_position": ("pid_position",),
+    "pid_force": ("pid_force",),
+    "backstepping": ("backstepping",),
+    "adaptive_computed_force": ("adaptive_computed_force",),
+}
+#: gain families (one GAINS table each, one section of docs/CONFIG.md) → the class that declares it
+FAMILIES: dict[str, type] = {
+    "velocity": VelocityControl,
+    "computed_force": ComputedForceControl,
+    "mccpm": MCCPM,
+    "pid": PIDController,
+    "backstepping": BacksteppingController,
+    "adaptive_computed_force": AdaptiveComputedForce,
 }
 #: every gains file shipped in config/controllers → its family (a test keeps this complete)
 GAINS_FILES = {"velocity": "velocity", "computed_force": "computed_force", "mccpm": "mccpm",
@@ -56,69 +77,47 @@ GAINS_FILES = {"velocity": "velocity", "computed_force": "computed_force", "mccp
                "backstepping": "backstepping", "adaptive_computed_force": "adaptive_computed_force"}
 
 
+class AnyGains:
+    """Every family's gains (the schema of a gains file of no known family; a key of two families
+    is declared as the first of them declares it)."""
+    GAINS: dict[str, Gain] = {key: g for cls in reversed(FAMILIES.values()) for key, g in cls.GAINS.items()}
+
+
+#: the keys some controller lets ``calibrate`` identify
+CALIBRATED = tuple(key for key, g in AnyGains.GAINS.items() if g.calibrate)
+
+
+def controller_class(name: str) -> type[Controller]:
+    """The class of a controller name; GainError naming the known ones for another."""
+    if name not in CONTROLLERS:
+        raise GainError(f"unknown controller {name!r} (one of {', '.join(CONTROLLERS)})")
+    return CONTROLLERS[name]
+
+
+def _owner(family: str | None):
+    """The class whose GAINS a family, controller name or None (any gain) stands for."""
+    if family is None:
+        return AnyGains
+    if family in FAMILIES:
+        return FAMILIES[family]
+    return controller_class(family)
+
+
 def gain_table(family: str | None) -> dict[str, Gain]:
     """A family's GAINS table, a controller's (registry name), or for None every family's gains."""
-    if family is None:
-        merged = {}
-        for name in FAMILIES:
-            merged = {**gain_table(name), **merged}
-        return merged
-    if family in CONTROLLERS and family not in FAMILIES:
-        return controller_class(family).GAINS
-    module, attr = FAMILIES[family]
-    table = importlib.import_module(module)
-    for part in attr.split("."):
-        table = getattr(table, part)
-    return table
-
-
-def _gain_value(key: str, gain: Gain):
-    """The check of one gain's value: a number or a list of numbers (one per actuator) within
-    [lower, upper], or ``calibrate`` where calibration identifies the key."""
-    def check(value):
-        values = value if isinstance(value, list) else [value]
-        if value == "calibrate" and key in CALIBRATED:
-            return value
-        if not values or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
-            also = ", or 'calibrate'" if key in CALIBRATED else ""
-            hint = ""
-            try:
-                float(value)
-                hint = " (YAML 1.1 reads 1e4 as a string: write 1.0e+4)"
-            except (TypeError, ValueError):
-                pass
-            raise PydanticCustomError("gain_type", "expected a number or a list of numbers (one per actuator)"
-                                      + also + ", got {got}" + hint, {"got": repr(value)})
-        for v in values:
-            if not (np.isfinite(v) and gain.lower <= v <= gain.upper):
-                raise PydanticCustomError("gain_range", "must be within [{lo}, {hi}], got {got}",
-                                          {"lo": f"{gain.lower:g}", "hi": f"{gain.upper:g}", "got": repr(v)})
-        return value
-    return check
+    return _owner(family).GAINS
 
 
 @functools.lru_cache(maxsize=None)
 def gains_schema(family: str | None) -> type[Schema]:
     """The schema of a gains file of ``family`` (FAMILIES or a controller name; None: any gain):
-    ``gains:`` and ``robots: {<robot>: …}`` mappings of that family's gains."""
-    table = gain_table(family)
-    fields = {key: (Annotated[Any, AfterValidator(_gain_value(key, g))],
-                    field(g.default, unit=g.unit, desc=g.doc, range_doc=f"[{g.lower:g}, {g.upper:g}]",
-                          type_doc="number, list or 'calibrate'" if key in CALIBRATED else "number or list"))
-              for key, g in table.items()}
+    ``gains:`` and ``robots: {<robot>: …}`` mappings of that family's gains (base.gains_model)."""
+    owner = _owner(family)
+    gains = gains_model(owner)
     label = (family or "any").replace("+", "_")
-    gains = create_model(f"Gains_{label}", __base__=Schema, __doc__=f"Gains of {family or 'any controller'}.",
-                         **fields)
     return create_model(f"GainsFile_{label}", __base__=Schema, __doc__="A gains file.",
                         gains=(gains, field(None, default_doc="{}", desc="the gains (every robot)")),
                         robots=(dict[str, gains], field({}, desc="per robot: gains that override 'gains'")))
-
-
-def controller_class(name: str):
-    if name not in CONTROLLERS:
-        raise GainError(f"unknown controller {name!r} (one of {', '.join(CONTROLLERS)})")
-    module, cls, _ = CONTROLLERS[name]
-    return getattr(importlib.import_module(module), cls)
 
 
 def gains_path(name_or_path) -> Path:
@@ -132,10 +131,10 @@ def gains_path(name_or_path) -> Path:
 
 
 def read_gains_file(name_or_path, robot: str | None = None, controller: str | None = None) -> dict:
-    """The ``gains:`` mapping of a gains file, overlaid by ``robots: {<robot>: {...}}`` for ``robot``.
-    The one reader of gains files: the node, the experiments and the tests all use it. The file is
-    validated against the schema of ``controller`` (a registry name or a FAMILIES key), else of the
-    family GAINS_FILES gives the file, else against every controller's gains."""
+    """One gains file: its ``gains:`` mapping overlaid by ``robots: {<robot>: {...}}`` for ``robot``,
+    checked against the schema of ``controller`` (a registry name or a FAMILIES key), else of the
+    family GAINS_FILES gives the file, else against every controller's gains; ``calibrate`` values
+    are left as they are (:func:`load_gains` resolves them)."""
     path = gains_path(name_or_path)
     try:
         data = yaml.safe_load(path.read_text()) or {}
@@ -147,48 +146,50 @@ def read_gains_file(name_or_path, robot: str | None = None, controller: str | No
     return gains
 
 
-def read_gains(name: str, gains=None, robot: str | None = None) -> dict:
-    """The gains mapping: ``gains`` itself, a file (path or name in config/controllers), or the
-    controller's default file(s), merged in order (an empty mapping if it has none)."""
-    if isinstance(gains, dict):
-        return dict(gains)
-    if not gains:
-        files = CONTROLLERS[name][2]
-        merged = {}
-        for file in (files,) if isinstance(files, str) else files:
-            default = config_directory("hydro_control") / "controllers" / file
-            if default.is_file():
-                merged.update(read_gains_file(default, robot))
-        return merged
-    return read_gains_file(gains, robot, name)
-
-
 def model_name(model) -> str | None:
-    """The description name of a plant model (robot, platform or bench)."""
+    """The description name of a model (robot, platform or bench): the ``robots:`` section it gets."""
     for attr in ("robot", "platform"):
         if hasattr(model, attr):
             return getattr(model, attr).name
     return getattr(model, "name", None)
 
 
-def resolve_gains(gains: dict, model, calibration=None) -> dict:
-    """Replace every ``calibrate`` value by the identification on the model (or ``calibration``,
-    a result of :func:`hydro_control.calibration.calibrate` already at hand)."""
-    wants = [k for k, v in gains.items() if isinstance(v, str)]
-    for key in wants:
-        if gains[key] != "calibrate":
-            raise GainError(f"gain '{key}' = {gains[key]!r}: a number, a list, or 'calibrate'")
-    if wants:
-        if calibration is None:
-            calibration = calibrate(model)
-        result = calibration
+def load_gains(controller: str | None, source=None, *, model=None, robot: str | None = None,
+               calibration=None) -> dict:
+    """The gains of ``controller`` (a registry name; a FAMILIES key or None with a file ``source``),
+    checked against its GAINS schema. ``source``: None — the controller's default files
+    (:data:`DEFAULT_FILES`, merged in order; an empty mapping if it has none); a path or bare name of
+    a gains file (:func:`read_gains_file`); a mapping (checked as ``gains``, the files not read).
+    ``robot``: the ``robots:`` section that overrides a file's ``gains`` (default: ``model``'s
+    name). Every ``calibrate`` is replaced by the identification on ``model`` (or ``calibration``, a
+    result of :func:`hydro_control.calibration.calibrate` at hand); without either it stays."""
+    if robot is None and model is not None:
+        robot = model_name(model)
+    if isinstance(source, dict):
+        gains = check_gains(_owner(controller), source)
+    elif source is None or source == "":
+        if controller not in DEFAULT_FILES:
+            controller_class(controller)        # an unknown name: GainError naming the known ones
+        gains = {}
+        for file in DEFAULT_FILES.get(controller, ()):
+            default = config_directory("hydro_control") / "controllers" / f"{file}.yaml"
+            if default.is_file():
+                gains.update(read_gains_file(default, robot, GAINS_FILES.get(file, controller)))
+    else:
+        gains = read_gains_file(source, robot, controller)
+    wants = [key for key, value in gains.items() if isinstance(value, str) and value == CALIBRATE]
+    if wants and (model is not None or calibration is not None):
+        result = calibration if calibration is not None else calibrate(model)
         for key in wants:
             if key not in result:
-                raise GainError(f"gain '{key}': 'calibrate' identifies only {sorted(result)}")
-            gains = dict(gains, **{key: np.asarray(result[key]).tolist()})
+                raise GainError(f"gains.{key}: 'calibrate' identifies only {sorted(result)}")
+            gains[key] = np.asarray(result[key]).tolist()
     return gains
 
 
-def make_controller(name: str, model, gains=None, dt: float = 1e-3):
+def make_controller(name: str, model, gains=None, dt: float = 1e-3, *, calibration=None) -> Controller:
+    """The controller ``name`` on ``model`` (the nominal model) with :func:`load_gains` of ``gains``
+    (None: its default files; a file; a mapping), ``calibrate`` identified on ``model`` (or taken
+    from ``calibration``), run every ``dt`` s."""
     cls = controller_class(name)
-    return cls(model, resolve_gains(read_gains(name, gains, model_name(model)), model), dt)
+    return cls(model, load_gains(name, gains, model=model, calibration=calibration), dt)

@@ -21,8 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hydro_control.backstepping import BacksteppingController, load_gains
+from hydro_control.backstepping import BacksteppingController
 from hydro_control.base import Measurement
+from hydro_control.registry import load_gains
 from hydro_dynamics.eye_in_hand import EyeInHand, load_vision_config
 from hydro_dynamics.robot import load_robot
 from hydro_dynamics.target_motion import make_target
@@ -138,7 +139,7 @@ def run_closed_loop(motion: str = "static", duration: float = 8.0, dt: float = 1
     q0 = start_pose(vision) if q_start is None else np.asarray(q_start, dtype=float)
     plant = load_plant(vision.config.robot, dt=dt, initial=list(q0))
     model = load_model(vision.config.robot, dt=dt)          # the nominal model: no state, no integrator
-    controller = BacksteppingController(model, gains or load_gains(vision.config.robot), dt)
+    controller = BacksteppingController(model, gains or load_gains("backstepping", robot=vision.config.robot), dt)
     q_first = plant.outputs().q.copy()
     plan = PLANNERS[planner].from_config(vision.config.model_dump(), q_first, 0.0, robot=vision.robot)
     steps = int(round(duration / dt))

@@ -40,7 +40,7 @@ from ..adaptive import plant_friction_parameters
 from ..calibration import calibrate
 from ..computed_force import PlatformFeedforward
 from ..metrics import tracking_metrics
-from ..registry import make_controller, read_gains, resolve_gains
+from ..registry import load_gains, make_controller
 from ..runner import run_closed_loop
 
 NAME = "adaptive"
@@ -134,9 +134,8 @@ def run_one(key, duration, model, calibration, gains=None, plant=None, every=1):
 
     name, overrides = RUNS[key]
     plant = plant if plant is not None else make_plant()
-    merged = dict(read_gains(name, None, "platform3"), **overrides, **(gains or {}))
-    merged = resolve_gains(merged, model, calibration)
-    controller = make_controller(name, model, merged, dt=every * plant.dt)
+    merged = dict(load_gains(name, robot="platform3"), **overrides, **(gains or {}))
+    controller = make_controller(name, model, merged, dt=every * plant.dt, calibration=calibration)
     rec = Recorder(controller)
     ref = multisine()
     steps = int(round(duration / plant.dt))

@@ -41,10 +41,9 @@ from hydro_sim.plant import load_plant
 from hydro_sim.sensors import joint_kinds, Machine
 
 from . import progress, write_series
-from ..backstepping import BacksteppingController, load_gains
 from ..calibration import calibrate
 from ..metrics import tracking_metrics
-from ..registry import controller_class, make_controller, read_gains, resolve_gains
+from ..registry import load_gains, make_controller
 from ..runner import run_closed_loop
 
 NAME = "hdhsm-tracking"
@@ -88,7 +87,7 @@ def drive_jerk(robot, t, q, qd, qdd):
 
 # -- runs -----------------------------------------------------------------------------------------------
 def _backstepping(model, dt, calibration=None):
-    return BacksteppingController(model, load_gains(ROBOT), dt=dt), None
+    return make_controller("backstepping", model, load_gains("backstepping", robot=ROBOT), dt), None
 
 
 def _pid(model, dt, calibration=None):
@@ -96,8 +95,9 @@ def _pid(model, dt, calibration=None):
 
 
 def _computed_force(model, dt, calibration=None):
-    gains = resolve_gains(read_gains("computed_force", None, ROBOT), model, calibration)
-    return controller_class("computed_force")(model, gains, dt), load_feedforward(ROBOT, "nerm").compute
+    controller = make_controller("computed_force", model, load_gains("computed_force", robot=ROBOT), dt,
+                                 calibration=calibration)
+    return controller, load_feedforward(ROBOT, "nerm").compute
 
 
 #: controller name → make(model, dt, calibration) -> (controller, feedforward(ref) or None): the

@@ -29,7 +29,8 @@ from hydro_common.plotting import pyplot
 from hydro_sim.plant import load_plant
 
 from ..metrics import tracking_metrics
-from ..pid import PIDForce, PIDPosition, load_gains
+from ..pid import PIDForce, PIDPosition
+from ..registry import load_gains
 from ..runner import run_closed_loop
 from . import progress, write_series
 from ..tuning import pid_from_ultimate, relay_experiment
@@ -142,7 +143,7 @@ def run_switch(duration, plant=None):
     demand: the output jump at the switch against the largest step-to-step change elsewhere."""
     plant = plant or make_plant()
     x0 = float(plant.y[0])
-    gains = {**load_gains("pid_position_bench"), **{k: v for k, v in load_gains("pid_force").items()
+    gains = {**load_gains("pid", "pid_position_bench"), **{k: v for k, v in load_gains("pid", "pid_force").items()
                                                     if k.startswith("force_")}}
     ctrl = PIDPosition(plant.model, gains, dt=DT)
     t_switch = 0.6 * duration
@@ -180,8 +181,8 @@ def run(out: pathlib.Path, short: bool = False) -> list[dict]:
     out.mkdir(parents=True, exist_ok=True)
     long_, mid = (2.0, 1.2) if short else (20.0, 5.0)
     relay_time, relay_settle = (2.5, 1.0) if short else (6.0, 2.0)
-    sim_pos, bench_pos = load_gains("pid_position"), load_gains("pid_position_bench")
-    sim_force, bench_force = load_gains("pid_force"), load_gains("pid_force_bench")
+    sim_pos, bench_pos = load_gains("pid", "pid_position"), load_gains("pid", "pid_position_bench")
+    sim_force, bench_force = load_gains("pid", "pid_force"), load_gains("pid", "pid_force_bench")
     runs, logs, relays = [], {}, {}
     plan = 12
     i = 0

@@ -42,7 +42,7 @@ from hydro_sim.plant import load_plant
 from . import progress, write_series
 from ..calibration import calibrate, comparison_table
 from ..metrics import tracking_metrics
-from ..registry import model_name, read_gains, resolve_gains
+from ..registry import load_gains
 from ..runner import load_machine, run_in_process, RunSpec
 
 NAME = "thesis-table45"
@@ -145,7 +145,7 @@ def run_spec(strategy, trajectory, every, duration, variant="platform3", valve_s
     model = model if model is not None else make_model(variant, q0, valve_scale)
     if calibration is None:
         calibration = calibrate(model, machine=machine_of(variant, valve_scale, mismatch), sensors=sensors)
-    gains = resolve_gains(read_gains(strategy, None, model_name(model)), model, calibration)
+    gains = load_gains(strategy, model=model, calibration=calibration)
     return RunSpec(robot=robot_argument(variant, valve_scale), controller=strategy, gains=gains,
                    trajectory=trajectory, steps=int(round(duration / dt)), initial=tuple(float(x) for x in q0),
                    every=every, dt=dt, disturbance=DISTURBANCE.get(trajectory), mismatch=mismatch or None,
