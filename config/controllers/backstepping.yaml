@@ -2,7 +2,8 @@
 # `gains` applies to every robot, a robot's section under `robots` overrides it. Keys and units: the GAINS table
 # of BacksteppingController (k1, k2, k3, ks3 in 1/s; k2 and ks2 multiply the joint's M_jj(q);
 # disturbance_max and delta are fractions of the joint effort limit; a value or one per actuator).
-# Every key is validated (GainError names it); k3 + ks3 must stay below spool ω_n / spool_margin.
+# Every key is checked against that table's ranges (GainError names it); k3 + ks3 must stay below spool
+# ω_n / spool_margin.
 gains:
   k1: 8.0                  # 1/s: z2 = ż1 + k1·z1
   k2: 30.0                 # 1/s
