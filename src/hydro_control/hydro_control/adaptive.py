@@ -142,13 +142,13 @@ class AdaptiveComputedForce(ComputedForceControl):
             lo, hi = self._bounds()
             if np.any(lo > hi):
                 bad = [PARAMETERS[j] for j in range(3) if np.any(lo[:, j] > hi[:, j])][0]
-                raise GainError(f"gain '{bad}_min' > '{bad}_max'")
+                raise GainError(f"gains.{bad}_min: above {bad}_max")
             for key in ("measured_velocity", "freeze_on_saturation", "valve_model"):
                 if np.any((np.asarray(self.gains[key]) != 0) & (np.asarray(self.gains[key]) != 1)):
-                    raise GainError(f"gain '{key}' must be 0 or 1")
+                    raise GainError(f"gains.{key}: must be 0 or 1, got {np.asarray(self.gains[key]).tolist()}")
             if (self.gains["valve_model"] == 0 and np.any(np.asarray(self.gains["k2"]) <= 0)
                     and np.any(self._gamma() > 0)):
-                raise GainError("gain 'k2' must be > 0 for the adaptation with valve_model 0 "
+                raise GainError("gains.k2: must be > 0 for the adaptation with valve_model 0 "
                                 "(b = k2/k1 is the law's sign)")
         except GainError:
             self.gains = old

@@ -239,17 +239,17 @@ class BacksteppingController(Controller):
             g = self.gains
             for key in self.SCALAR_ONLY:
                 if np.ndim(g[key]) != 0:
-                    raise GainError(f"gain '{key}' must be one value (not per actuator)")
+                    raise GainError(f"gains.{key}: one value (not one per actuator), got {np.asarray(g[key]).tolist()}")
             if g["payload_min"] > g["payload_max"]:
-                raise GainError(f"gain 'payload_min' = {g['payload_min']} above payload_max = {g['payload_max']}")
+                raise GainError(f"gains.payload_min: {g['payload_min']} above payload_max = {g['payload_max']}")
             if not g["payload_min"] <= g["payload_initial"] <= g["payload_max"]:
-                raise GainError(f"gain 'payload_initial' = {g['payload_initial']} outside "
+                raise GainError(f"gains.payload_initial: {g['payload_initial']} outside "
                                 f"[payload_min, payload_max] = [{g['payload_min']}, {g['payload_max']}]")
             loop = np.asarray(g["k3"], dtype=float) + np.asarray(g["ks3"], dtype=float)
             limit = self.spool_bandwidth / g["spool_margin"]
             if np.any(loop > limit):
                 i = int(np.argmax(loop - limit))
-                raise GainError(f"gain 'k3' (+ ks3) = {np.broadcast_to(loop, limit.shape)[i]:.4g} 1/s on actuator "
+                raise GainError(f"gains.k3: k3 + ks3 = {np.broadcast_to(loop, limit.shape)[i]:.4g} 1/s on actuator "
                                 f"{self.model.hyd.names[i]} above its spool bandwidth / spool_margin = "
                                 f"{limit[i]:.4g} 1/s (the spool lag is not inverted)")
         except GainError:
