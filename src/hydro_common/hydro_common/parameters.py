@@ -58,7 +58,9 @@ def settable(node, prefix: str, values: dict, apply, describe: str = "gain") -> 
         try:
             apply(given)
         except ValueError as exc:
-            raise ValueError(f"parameter '{prefix}.{next(iter(given))}': {exc}") from None
+            reason = str(exc)          # the check's own message names the gain already, or it is named here
+            raise ValueError(reason if reason.startswith(f"{prefix}.") else
+                             f"parameter '{prefix}.{next(iter(given))}': {reason}") from None
         node.get_logger().info(f"{prefix} from the parameters: {given}")
 
     def on_set(params):
