@@ -20,10 +20,19 @@ $(VENV)/.deps-installed: requirements.txt
 	$(PY) -m pip install --quiet -r requirements.txt
 	touch $@
 
+# ROS interface packages that have no wheel (control_msgs: FollowJointTrajectory for MoveIt; tf2_msgs:
+# /tf), generated from ros2_ws/interfaces/ into the venv after the Python deps (ros2_ws/build_interfaces.py,
+# about 1.5 min); the script caches the build under a hash of its inputs (.venv/.interfaces-<hash>), so a
+# rerun with nothing changed does nothing. An order-only prerequisite of both installs below.
+INTERFACE_INPUTS := $(shell find ros2_ws/interfaces -type f 2>/dev/null) ros2_ws/build_interfaces.py
+$(VENV)/.interfaces-built: $(VENV)/.deps-installed $(INTERFACE_INPUTS)
+	$(PY) ros2_ws/build_interfaces.py
+	touch $@
+
 # Regular (not editable) install: puts package markers and share/<pkg> into the venv's ament index.
 # It replaces a development install (make dev): its share/<pkg> links are removed first (rm does not
 # follow them), so nothing is written through them into the source tree.
-$(VENV)/.hydro-installed: $(VENV)/.deps-installed $(SOURCES)
+$(VENV)/.hydro-installed: $(VENV)/.deps-installed $(SOURCES) | $(VENV)/.interfaces-built
 	rm -f $(VENV)/.hydro-dev
 	rm -rf $(addprefix $(VENV)/share/,$(notdir $(PKGS)))
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation --force-reinstall $(PKGS)
@@ -40,7 +49,7 @@ DEV_INPUTS := $(foreach p,$(PKGS),$(p)/setup.py $(p)/setup.cfg $(p)/package.xml)
               ros2_ws/bootstrap.py
 dev: $(VENV)/.hydro-dev
 
-$(VENV)/.hydro-dev: $(VENV)/.deps-installed $(DEV_INPUTS)
+$(VENV)/.hydro-dev: $(VENV)/.deps-installed $(DEV_INPUTS) | $(VENV)/.interfaces-built
 	rm -f $(VENV)/.hydro-installed
 	rm -rf $(addprefix $(VENV)/share/,$(notdir $(PKGS)))
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation $(foreach p,$(PKGS),-e $(p))

@@ -1,0 +1,15 @@
+# control_msgs/msg/JointComponentTolerance as in ros-controls/control_msgs (jazzy).
+# JointTolerance for one component of a multi-DOF (planar or floating) joint: one axis, the
+# Euclidean translation (m, m/s, m/s^2), or the rotation between quaternions (rad, rad/s, rad/s^2).
+# Z_AXIS applies to a floating joint only.
+uint16 X_AXIS=1
+uint16 Y_AXIS=2
+uint16 Z_AXIS=3
+uint16 TRANSLATION=4
+uint16 ROTATION=5
+
+string joint_name
+uint16 component
+float64 position
+float64 velocity
+float64 acceleration

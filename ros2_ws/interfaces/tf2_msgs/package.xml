@@ -1,0 +1,26 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>tf2_msgs</name>
+  <version>0.36.4</version>
+  <description>
+    TFMessage of ros2/geometry2's tf2_msgs (jazzy, 0.36.4), the type of /tf and /tf_static, with the
+    upstream package name and fields (so the upstream type hash); built from the PyPI rosidl wheels
+    by ros2_ws/build_interfaces.py (make venv), as no tf2_msgs wheel exists.
+  </description>
+  <maintainer email="hydro@example.org">hydro developers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <buildtool_depend>ament_cmake</buildtool_depend>
+  <buildtool_depend>rosidl_default_generators</buildtool_depend>
+
+  <depend>builtin_interfaces</depend>
+  <depend>geometry_msgs</depend>
+
+  <exec_depend>rosidl_default_runtime</exec_depend>
+
+  <member_of_group>rosidl_interface_packages</member_of_group>
+  <export>
+    <build_type>ament_cmake</build_type>
+  </export>
+</package>
