@@ -35,7 +35,7 @@ def test_a_bad_gains_file_exits_2_with_one_line_naming_the_key(launch, tmp_path,
     path = tmp_path / "bad.yaml"
     path.write_text("gains:\n  " + gains)
     ctrl = launch("hydro_control", "controller_node", "-p", "robot:=pbvs_arm5", "-p", "controller:=pid_position",
-                  "-p", f"gains:={path}")
+                  "-p", f"gains_file:={path}")
     assert ctrl.wait_exit(60) == 2, ctrl.log()
     log = ctrl.log()
     assert "Traceback" not in log, log

@@ -93,7 +93,7 @@ def test_calibrate_on_the_machine_writes_a_gains_file_the_registry_reads(tmp_pat
     assert run.returncode == 0, run.stderr
     # the next command it prints starts the controller node on this robot with this file
     assert (f"hydro run hydro_control controller_node --ros-args -p robot:=platform3 -p controller:=computed_force "
-            f"-p gains:={out}") in run.stdout, run.stdout
+            f"-p gains_file:={out}") in run.stdout, run.stdout
     gains = read_gains_file(out, "platform3", "computed_force")
     assert set(gains) == {"k1", "k2", "Kp"}
     nominal = calibrate(load_plant("platform3"))["k1"]

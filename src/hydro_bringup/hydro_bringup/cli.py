@@ -233,7 +233,7 @@ def cmd_experiment(args) -> int:
 def cmd_calibrate(args) -> int:
     """k1, k2 identified on the machine's benches through its sensors (hydro_control.calibration),
     merged into the controller's default gains and written as a gains file: what a user does on a
-    real rig before ``controller_node --ros-args -p gains:=FILE`` (the node's own ``calibrate``
+    real rig before ``controller_node --ros-args -p gains_file:=FILE`` (the node's own ``calibrate``
     identifies on its nominal model)."""
     from hydro_control.base import GainError  # deferred: the controllers and plants
     from hydro_control.calibration import calibrate, comparison_table  # deferred: the controllers and plants
@@ -269,7 +269,7 @@ def cmd_calibrate(args) -> int:
     print("k1 (V per m/s or rad/s): " + ", ".join(f"{x:.4g}" for x in result["k1"]))
     print("k2 (V per N or N·m):     " + ", ".join(f"{x:.4g}" for x in result["k2"]))
     print(f"wrote {out}: hydro run hydro_control controller_node --ros-args -p robot:={args.robot} "
-          f"-p controller:={args.controller} -p gains:={out}")
+          f"-p controller:={args.controller} -p gains_file:={out}")
     return 0
 
 

@@ -1,7 +1,7 @@
 """``hydro param list | get | set | dump | describe NODE …`` — what ``ros2 param`` does, through the
 same parameter services (rcl_interfaces ListParameters, GetParameters, SetParameters,
 DescribeParameters) with rclpy's AsyncParameterClient. ``dump`` prints the YAML ``--params-file``
-format (``/node: {ros__parameters: {…}}``) that ``ros2 param dump`` prints; ``set`` parses the value
+format (``/node: {ros__parameters: {…}}``, dotted names nested) that ``ros2 param dump`` prints; ``set`` parses the value
 as YAML, as ``ros2 param set`` does, and prints the node's reason when it refuses."""
 from __future__ import annotations
 
@@ -28,6 +28,24 @@ def _wait(node, future, timeout):
     return future.result()
 
 
+def nested(params: dict) -> dict:
+    """Dotted parameter names as nested mappings, as ``ros2 param dump`` writes them (``gains.Kp`` →
+    ``gains: {Kp: …}``); a name that is both a value and a prefix of others (``gains`` and
+    ``gains.Kp``) cannot be written so: TypeError naming it, as ros2cli fails."""
+    out: dict = {}
+    for name, value in sorted(params.items()):
+        *path, leaf = name.split(".")
+        level = out
+        for part in path:
+            level = level.setdefault(part, {})
+            if not isinstance(level, dict):
+                raise TypeError(f"parameter {name!r}: {part!r} is a value and a prefix of other names")
+        if isinstance(level.get(leaf), dict):
+            raise TypeError(f"parameter {name!r} is a value and a prefix of other names")
+        level[leaf] = value
+    return out
+
+
 def cmd_param(args) -> int:
     rclpy.init()
     node = rclpy.create_node("hydro_param", start_parameter_services=False)
@@ -46,7 +64,7 @@ def cmd_param(args) -> int:
                     print(f"  {name}")
                 return 0
             values = _wait(node, client.get_parameters(names), args.timeout).values
-            params = {name: _value(v) for name, v in zip(names, values)}
+            params = nested({name: _value(v) for name, v in zip(names, values)})
             print(yaml.safe_dump({target: {"ros__parameters": params}}, sort_keys=True), end="")
             return 0
         if args.verb == "get":

@@ -94,7 +94,7 @@ def scenario_nodes(spec: RunSpec, directory: Path, needs_feedforward: bool, time
         nodes.append({"name": "feedforward", "package": "hydro_control", "executable": "feedforward_node",
                       "parameters": {"robot": robot, "method": spec.method}})
     nodes.append({"name": "controller", "package": "hydro_control", "executable": "controller_node",
-                  "parameters": {"robot": robot, "controller": spec.controller, "gains": str(gains),
+                  "parameters": {"robot": robot, "controller": spec.controller, "gains_file": str(gains),
                                  "rate": rate, "mode": "lockstep", "decimation": int(spec.every)}})
     return nodes
 

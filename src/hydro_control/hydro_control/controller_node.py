@@ -4,13 +4,15 @@ Subscribes ``hydraulics/state`` (stamped), ``reference`` (stamped) and, for cont
 them, ``joint_states`` (not the cylinder-length-space laws: velocity, computed force, MCCPM,
 adaptive) and ``feedforward`` (stamped); publishes ``valve_command`` stamped with the step it answers.
 
-Parameters: ``robot``, ``controller`` (see hydro_control.registry), ``gains`` (a YAML file: path or
-name under config/controllers; default the controller's own), ``rate`` (Hz, the plant's), ``mode``
+Parameters: ``robot``, ``controller`` (see hydro_control.registry), ``gains_file`` (a YAML file: path
+or name under config/controllers; default the controller's own), ``rate`` (Hz, the plant's), ``mode``
 (lockstep | realtime), ``max_input_age`` (s, realtime: older reference/feedforward → neutral),
 ``decimation`` (the controller runs on every N-th plant step, k % N = 0, and the command is held
 in between: a control period of N/rate, e.g. the thesis' 10 ms at N = 10).
-Every gain is also a ROS parameter ``gains.<name>``: ``ros2 param set`` applies a valid value at
-once and refuses a bad one with the reason (the old value stays).
+Every gain is also a ROS parameter ``gains.<name>``: given at start (``-p``, a params file) it is
+the gain the law uses, ``ros2 param set`` applies a valid value at once and refuses a bad one with
+the reason (the old value stays); the file is ``gains_file`` (not ``gains``, which would collide
+with the nested ``gains.<name>`` in ``ros2 param dump``).
 
 The step protocol is the step host's (hydro_common.steps, docs/topics.md): lockstep, the command of
 step k is computed once, only from the state of step k (hydraulics/state stamped k, joint_states of
@@ -44,7 +46,7 @@ class ControllerNode(Node):
         robot = declare(self, "robot", "hdhsm7", "config/robots name or YAML path (start only)")
         name = declare(self, "controller", "pid_position", "hydro_control.registry name (start only)",
                        check=one_of(*CONTROLLERS))
-        gains = declare(self, "gains", "", "gains YAML (path or config/controllers name; start only)")
+        gains = declare(self, "gains_file", "", "gains YAML (path or config/controllers name; start only)")
         self.rate = declare(self, "rate", 1000.0, "the plant's steps per second (start only)", check=as_float(0.0, 1e6))
         mode = declare(self, "mode", "lockstep", "lockstep | realtime (start only)", check=one_of("lockstep", "realtime"))
         max_age = declare(self, "max_input_age", 0.05, "s, realtime: older reference/feedforward → neutral (settable)",
