@@ -321,6 +321,32 @@ def test_no_file_in_src_is_over_the_line_limit():
     assert not long, f"over {MAX_LINES} lines (split along a seam): {long}"
 
 
+#: the node adapters on the step host (issue 20): what is left in them is the node's own business
+ADAPTERS = ["hydro_control/hydro_control/controller_node.py", "hydro_control/hydro_control/trajectory_node.py",
+            "hydro_control/hydro_control/feedforward_node.py", "hydro_vision/hydro_vision/pbvs_node.py",
+            "hydro_sim/hydro_sim/camera_node.py"]
+
+
+def code_lines(path) -> int:
+    """The lines of a file without its docstrings (module, class and function)."""
+    tree = ast.parse(path.read_text(), str(path))
+    docs = set()
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef)) and body and isinstance(body[0], ast.Expr) \
+                and isinstance(body[0].value, ast.Constant) and isinstance(body[0].value.value, str):
+            docs |= set(range(body[0].lineno, body[0].end_lineno + 1))
+    return len(path.read_text().splitlines()) - len(docs)
+
+
+@pytest.mark.parametrize("adapter", ADAPTERS, ids=lambda a: a.rsplit("/", 1)[-1])
+def test_a_node_adapter_is_at_most_80_lines_without_docstrings(adapter):
+    """The step protocol lives in hydro_common.steps and the algorithms in their modules: a node adapter
+    declares its parameters, inputs and outputs (≤ 80 lines, docstrings not counted)."""
+    n = code_lines(SRC / adapter)
+    assert n <= 80, f"{adapter}: {n} lines without docstrings (move the logic to the step host or an algorithm module)"
+
+
 def inner_imports(path):
     """(line, source text) of every import statement inside a function (def or async def, nested too)."""
     text = path.read_text()
