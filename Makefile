@@ -61,7 +61,7 @@ $(VENV)/.hydro-dev: $(VENV)/.deps-installed $(DEV_INPUTS) | $(VENV)/.interfaces-
 # namespaces; on the development install, so it tests the working tree as it is (≤ 2 min here).
 FAST := not dds and not slow and not browser and not netns
 test-fast: $(VENV)/.hydro-dev
-	$(PY) -m pytest -q -m "$(FAST)" tests
+	$(PY) -m pytest -q -n 2 --dist loadgroup -m "$(FAST)" tests
 
 # The hdhsm7 plant and its valve signal in lockstep, recorded to a rosbag2 (MCAP) bag, then a results
 # table and plots; the closed loop (platform3: plant, trajectory, feedforward, computed-force
