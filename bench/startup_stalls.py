@@ -19,6 +19,7 @@ SIGTERM. Exit code 1 if a start stalled or failed.
 
     .venv/bin/python bench/startup_stalls.py [--starts 50] [--burn] [--steps 200] [--bound 30]
         [--max-delay 1.0] [--seed S] [--domains 101-150] [--scenario platform3_closed_loop]
+        [--set NODE.PARAM=VALUE ...]   (e.g. --set controller.decimation=10)
 
 ``--domains`` (default 101–150): the ROS_DOMAIN_IDs used in turn, apart from the 1–100 that the
 tests and hydro's private domains use, so a test suite running meanwhile on the machine is never
@@ -57,6 +58,20 @@ def parse_domains(text: str) -> range:
     if not 0 <= lo <= hi <= 232:
         raise SystemExit(f"--domains {text!r}: expected LO-HI with 0 <= LO <= HI <= 232")
     return range(lo, hi + 1)
+
+
+def parse_sets(items: list[str], names: list[str], parser) -> dict[str, dict]:
+    """--set NODE.PARAM=VALUE options as {node: {param: value}} (VALUE read as YAML)."""
+    out: dict[str, dict] = {}
+    for item in items:
+        key, eq, value = item.partition("=")
+        node, dot, param = key.partition(".")
+        if not eq or not dot or not param:
+            parser.error(f"--set {item!r}: expected NODE.PARAM=VALUE")
+        if node not in names:
+            parser.error(f"--set {item!r}: no node {node!r} in the scenario (nodes: {', '.join(names)})")
+        out.setdefault(node, {})[param] = yaml.safe_load(value)
+    return out
 
 
 def start_burners() -> list[subprocess.Popen]:
@@ -119,7 +134,7 @@ def one_start(index: int, scenario: dict, domain: int, work: Path, rng: random.R
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
     nodes = [dict(n) for n in scenario["nodes"]]
     for node in nodes:
-        params = dict(node.get("parameters") or {})
+        params = {**(node.get("parameters") or {}), **args.set.get(node["name"], {})}
         if node["executable"] == "plant_node":
             params.update(max_steps=args.steps, lockstep_timeout=max(60.0, 2 * args.bound))
         node["parameters"] = params
@@ -191,11 +206,14 @@ def main(argv=None) -> int:
     parser.add_argument("--domains", default="101-150", help="ROS_DOMAIN_IDs used in turn, LO-HI (default 101-150)")
     parser.add_argument("--scenario", default="platform3_closed_loop", help="a lockstep scenario (name or path)")
     parser.add_argument("--logs", default=None, help="folder for the nodes' logs (default: a new temporary one)")
+    parser.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
+                        help="a node parameter over the scenario's (VALUE as YAML), e.g. controller.decimation=10")
     args = parser.parse_args(argv)
     if args.starts < 1 or args.steps < 20 or args.bound <= 0 or args.max_delay < 0:
         parser.error("--starts ≥ 1, --steps ≥ 20, --bound > 0 and --max-delay ≥ 0 needed")
     domains = parse_domains(args.domains)
     scenario = load_scenario(args.scenario)
+    args.set = parse_sets(args.set, [n["name"] for n in scenario["nodes"]], parser)
     if not any(n["executable"] == "plant_node" for n in scenario["nodes"]):
         parser.error(f"scenario {args.scenario}: no plant_node")
     seed = args.seed if args.seed is not None else random.SystemRandom().randrange(1 << 30)
@@ -205,6 +223,7 @@ def main(argv=None) -> int:
     print(f"{args.starts} starts of {scenario['name']} ({', '.join(n['name'] for n in scenario['nodes'])}), "
           f"random order, delays 0–{args.max_delay:g} s, {args.steps} steps within {args.bound:g} s, "
           f"{'beside ' + str(os.cpu_count()) + ' CPU burners' if args.burn else 'no CPU burner'}; "
+          + "".join(f"{node}: {params}; " for node, params in args.set.items()) +
           f"seed {seed}; logs in {logs}", flush=True)
     terminate_cleanly()
     burners = start_burners() if args.burn else []
