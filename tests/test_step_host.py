@@ -54,7 +54,7 @@ def test_every_ordering_of_the_inputs_gives_each_step_once_from_its_own_inputs(s
             state_sent = plant.k
         elif pending:
             name, k = pending.pop()
-            late += k in plant.commands                     # a re-sent copy after its step was computed
+            late += k in plant.commands                     # a re-sent copy after its step was computed: a duplicate
             plant.deliver(core.offer(name, k, k * 1e-3, f"{name[0]}{k}"))
         elif rng.random() < 0.5:                            # the waiting plant re-sends its state
             plant.deliver(core.offer("state", plant.k, plant.k * 1e-3, f"s{plant.k}"))
@@ -63,7 +63,8 @@ def test_every_ordering_of_the_inputs_gives_each_step_once_from_its_own_inputs(s
     assert calls == list(range(steps))                     # each step once, in order
     for k in range(steps):
         assert plant.commands[k] == f(k, {"state": f"s{k}", "reference": f"r{k}", "feedforward": f"f{k}"})
-    assert core.counts["late"] == late and core.counts["skipped"] == 0
+    assert core.counts["late"] == 0 and core.counts["skipped"] == 0
+    assert core.counts["duplicate"] >= late
 
 
 def test_a_repeated_state_re_sends_the_same_command_without_computing_again():
@@ -76,7 +77,10 @@ def test_a_repeated_state_re_sends_the_same_command_without_computing_again():
     assert calls == [0] and core.counts["repeated state"] == 1
 
 
-def test_duplicates_keep_the_first_and_late_inputs_are_dropped_and_counted():
+def test_duplicates_keep_the_first_and_inputs_after_their_step_are_dropped():
+    """A second copy of an input is a duplicate (the first stays), also after its step was computed
+    with the first; an input of a step that was skipped without it is late (a problem, reported); an
+    input of a step that never uses it (between compute steps) is not needed — none is a warning."""
     problems = []
     core, calls = controller(report=lambda kind, reason: problems.append(kind))
     core.offer("reference", 0, 0.0, "r0")
@@ -84,8 +88,19 @@ def test_duplicates_keep_the_first_and_late_inputs_are_dropped_and_counted():
     core.offer("feedforward", 0, 0.0, "f0")
     [emit] = core.offer("state", 0, 0.0, "s0")
     assert emit.value == f(0, {"state": "s0", "reference": "r0", "feedforward": "f0"})
-    assert core.offer("reference", 0, 0.0, "r0-late") == []
-    assert core.counts["duplicate"] == 1 and core.counts["late"] == 1 and problems == ["late"]
+    assert core.offer("reference", 0, 0.0, "r0-re-sent") == []
+    assert core.counts["duplicate"] == 2 and core.counts["late"] == 0 and problems == []
+    core.offer("state", 1, 1e-3, "s1")
+    core.offer("state", 2, 2e-3, "s2")                 # the plant went on without the command of 1
+    core.offer("reference", 1, 1e-3, "r1")
+    assert core.counts["late"] == 1 and problems == ["skipped", "late"]
+    held, _ = controller(decimation=2)
+    for k in range(3):
+        held.offer("reference", 2 * (k // 2), 0.0, "r")
+        held.offer("feedforward", 2 * (k // 2), 0.0, "f")
+        held.offer("state", k, 0.0, "s")
+    held.offer("reference", 1, 0.0, "r1")              # step 1 holds: its reference is never used
+    assert held.counts["not needed"] == 1 and held.counts["late"] == 0
 
 
 def test_a_lost_input_skips_its_step_once_the_plant_has_gone_on():

@@ -45,7 +45,12 @@ class CheckedPublisher:
         if bad is not None:
             self.health.count(f"{self.topic} not published", f"non-finite output {bad}")
             return False
-        self.publisher.publish(msg)
+        try:
+            self.publisher.publish(msg)
+        except Exception:
+            if self.health.node.context.ok():
+                raise
+            return False           # the context went down under the publish (Ctrl-C / SIGTERM): a clean stop
         self.published += 1
         return True
 

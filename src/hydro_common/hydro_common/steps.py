@@ -5,8 +5,10 @@ plant's steps: it gets stamped inputs — the plant's state of step k (the *cloc
 streams (references, feedforwards, images) — and answers with an output stamped with a step.
 :class:`StepCore` owns everything about *when* to compute; a node only says *what* (``compute``):
 
-* **inputs are buffered by step** (bounded: ``buffer`` steps ahead of the next step due; older ones
-  are *late* and dropped, a second copy of a step is a *duplicate* and the first is kept);
+* **inputs are buffered by step** (bounded: ``buffer`` steps ahead of the next step due); a second
+  copy of a step is a *duplicate* (the first is kept), an input of a step that never uses it is *not
+  needed*, one of a step skipped or given up without it is *late* (the only one of the three that
+  is a problem);
 * **lockstep**: step j is computed once, in order, when every input it needs is there — the clock
   (the state of step j) and each :class:`Port` whose ``every`` divides j — in whatever order they
   arrived. Its output is the output of step j + ``lead``: 0 for a controller (the command of the state
@@ -149,6 +151,7 @@ class StepCore:
         self._sent: dict[int, Emit] = {}
         self._since: dict[int, float] = {}      # step → wall time the clock reached it (timeouts)
         self._first: list[Emit] = []            # start outputs waiting for the first computed step
+        self._fate: dict[int, str] = {}         # lockstep: what became of the recent steps (computed, …)
 
     # -- inputs ---------------------------------------------------------------------------------------
     def offer(self, name: str, step: int, t: float, value, now: float = 0.0) -> list[Emit]:
@@ -181,7 +184,13 @@ class StepCore:
         slots = self._inputs[port.name]
         base = self.next if self.mode == LOCKSTEP and self.next is not None else max(self.newest, 0)
         if self.mode == LOCKSTEP and self.next is not None and step < self.next:
-            self._problem("late", f"{port.name} of step {step} after step {self.next - 1} was computed")
+            fate = self._fate.get(step)
+            if step % self.decimation or step % port.every:
+                self.counts["not needed"] += 1       # a step that never uses this port (between compute steps)
+            elif fate == "computed":
+                self.counts["duplicate"] += 1        # a copy re-sent after its step was computed with the first
+            else:                                    # its step was skipped or given up without it
+                self._problem("late", f"{port.name} of step {step} after that step was {fate or 'passed'}")
             return
         if step > base + self.buffer:
             self._problem("ahead of the buffer", f"{port.name} of step {step}, {step - base} steps ahead "
@@ -239,6 +248,7 @@ class StepCore:
                 break
             self.next = j + 1
             self._since.pop(j, None)
+            self._fate[j] = "skipped" if j + self.lead < self.newest and emit is None else self._fate.get(j, "computed")
             if emit is not None:
                 out += [self._keep(e) for e in self._first] + [self._keep(emit)]
                 self._first = []
@@ -275,6 +285,7 @@ class StepCore:
                 return False
             self._problem("timeout", f"step {j}: no {', '.join(p.name for p in missing)} within "
                           f"{max(p.timeout for p in missing):g} s")
+            self._fate[j] = "given up"
         t = clock.t if clock is not None else j * self.dt
         value = self.compute(j, t, inputs)
         self.held = value
@@ -298,6 +309,8 @@ class StepCore:
         keep = self.newest - 2 * (self.lead + self.decimation + self._ahead) - 2
         for j in [j for j in self._sent if j < keep]:
             del self._sent[j]
+        for j in [j for j in self._fate if j < self.newest - self.buffer]:
+            del self._fate[j]
         floor = (self.next if self.mode == LOCKSTEP else self.newest - self.buffer)
         for name, slots in self._inputs.items():
             if self.mode == REALTIME and name != self.clock.name and not self._by_name[name].same_step:
