@@ -1,6 +1,11 @@
 """Test-only (tests/test_two_hosts.py): on the plant's host, record the arrival time (CLOCK_MONOTONIC,
 the same clock in every network namespace) of every valve_command and, per hydraulics/state, the
-largest |spool|; on SIGINT write them as JSON to the path given."""
+largest |spool|; on SIGINT write them as JSON to the path given.
+
+A command's arrival is the middleware's reception time (its message info), not the time its callback
+ran: a callback lags a loaded machine (by > 100 ms beside a second pytest worker, so commands received
+before a link cut were counted inside it); the wall-clock reception time is mapped to CLOCK_MONOTONIC
+by the offset between the two clocks read in the callback."""
 import json
 import sys
 import time
@@ -21,7 +26,11 @@ def main():
     node = Node("link_monitor")
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     commands, states = [], []
-    node.create_subscription(Float64MultiArray, "valve_command", lambda m: commands.append(time.monotonic()), qos)
+    def on_command(_msg, info):
+        offset = time.time() - time.monotonic()
+        commands.append(info["received_timestamp"] * 1e-9 - offset)
+
+    node.create_subscription(Float64MultiArray, "valve_command", on_command, qos)
 
     raw_states = []
 
@@ -33,7 +42,9 @@ def main():
     node.create_subscription(Float64MultiArray, "hydraulics/state", on_state, qos, raw=True)
     print("monitoring", flush=True)
     try:
-        spin_node(node)                  # until SIGINT (rclpy's handler shuts the context down)
+        # until SIGINT (rclpy's handler shuts the context down); single: the EventsExecutor passes
+        # no message info to a callback
+        spin_node(node, kind="single")
     except KeyboardInterrupt:
         pass
     finally:
