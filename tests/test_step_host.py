@@ -243,6 +243,21 @@ def test_realtime_uses_the_newest_input_and_goes_neutral_when_it_is_too_old():
     assert core.offer("state", 99, 0.099, "s99") == []                        # an older state: ignored
 
 
+def test_a_realtime_node_lagging_the_plant_keeps_the_newest_inputs_ahead_of_it():
+    """Realtime: a controller 500 steps behind the plant (its states queued) gets references stamped
+    far ahead of the state it is at; the newest are kept (bounded), never refused, so it computes
+    again when it reaches them."""
+    core, stale = realtime(buffer=100)
+    core.offer("joints", 0, 0.0, "q")
+    core.offer("state", 0, 0.0, "s")
+    for k in range(500, 800):
+        core.offer("reference", k, k * 1e-3, f"r{k}")
+    assert len(core._inputs["reference"]) == 100 and core.counts["ahead of the buffer"] == 0
+    core.offer("joints", 750, 0.75, "q")
+    [e] = core.offer("state", 750, 0.75, "s")
+    assert e.value == f(750, {"state": "s", "joints": "q", "reference": "r750"})
+
+
 def test_realtime_decimation_holds_and_a_stale_step_holds_neutral():
     core, stale = realtime(decimation=2)
     core.offer("reference", 0, 0.0, "r0")

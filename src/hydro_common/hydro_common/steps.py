@@ -192,7 +192,7 @@ class StepCore:
             else:                                    # its step was skipped or given up without it
                 self._problem("late", f"{port.name} of step {step} after that step was {fate or 'passed'}")
             return
-        if step > base + self.buffer:
+        if step > base + self.buffer and self.mode == LOCKSTEP:
             self._problem("ahead of the buffer", f"{port.name} of step {step}, {step - base} steps ahead "
                           f"(buffer {self.buffer})")
             return
@@ -200,7 +200,9 @@ class StepCore:
             self.counts["duplicate"] += 1            # a re-sent input: the first one stays
             return
         slots[step] = _Slot(t, value)
-        if self.next is None and len(slots) > self.buffer:       # not started: keep the newest
+        # not started, or realtime (a node lagging the plant must not refuse the inputs ahead of the
+        # state it is at — they are the ones it will use): keep the newest
+        if (self.next is None or self.mode == REALTIME) and len(slots) > self.buffer:
             del slots[min(slots)]
 
     # -- the clock ------------------------------------------------------------------------------------
