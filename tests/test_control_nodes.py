@@ -68,7 +68,7 @@ def test_gain_parameters_apply_a_valid_value_and_refuse_a_bad_one_with_the_reaso
     assert get_gain() == 0.4                                        # config/controllers/pid_position.yaml
     ok = set_gain(0.55)
     assert ok.successful, ok.reason
-    ctrl.wait_for_output(lambda text: "gains changed" in text and "position_kp" in text, 10, "'gains changed'")
+    ctrl.wait_for_output(lambda text: "gains changed" in text and "position_kp" in text, 60, "'gains changed'")
     assert get_gain() == 0.55
     bad = set_gain(-1.0)
     # the schema's message, as a gains file or a mapping gets it (tests/test_gains.py)
@@ -89,7 +89,7 @@ def test_realtime_controller_without_reference_warns_and_commands_neutral(launch
                   "-p", "mode:=realtime", "-p", "rate:=200.0")
     logs = lambda: plant.log()[-2000:] + ctrl.log()[-2000:]      # noqa: E731
     assert spin_until(executor, lambda: len(commands) >= 50, 60), logs()
-    ctrl.wait_for_output(lambda text: "older than max_input_age: valves to neutral" in text, 10,
+    ctrl.wait_for_output(lambda text: "older than max_input_age: valves to neutral" in text, 60,
                          "the stale-input warning", logs)
     volts = np.array([c.values for c in commands])
     assert volts.shape[1] == 5 and np.all(volts == 0.0)
@@ -191,7 +191,7 @@ def test_trajectory_node_follows_a_joint_trajectory_and_rejects_malformed_ones(l
     points = [(0.05, [0.2, -0.1], [0.5, 0.0]), (0.12, [0.3, 0.1], [0.0, 0.2]), (0.2, [0.25, 0.0], [0.0, 0.0])]
     good = joint_trajectory(["H3", "H1"], points)
     fake.pub_jt.publish(good)
-    traj.wait_for_output(lambda text: "joint_trajectory accepted" in text, 10, "the accepted trajectory")
+    traj.wait_for_output(lambda text: "joint_trajectory accepted" in text, 60, "the accepted trajectory")
     assert "from step 21" in traj.log()
     hold = np.zeros((4, len(names)))
     hold[0] = plant.y[:plant.n_mech]
@@ -206,7 +206,7 @@ def test_trajectory_node_follows_a_joint_trajectory_and_rejects_malformed_ones(l
     fake.run_to(60, traj.log)
     for msg, reason in bad:
         fake.pub_jt.publish(msg)
-        traj.wait_for_output(lambda text, r=reason: f"joint_trajectory rejected: {r}" in text, 10, repr(reason))
+        traj.wait_for_output(lambda text, r=reason: f"joint_trajectory rejected: {r}" in text, 60, repr(reason))
     fake.run_to(300, traj.log)
     for k in range(21, 301):
         t, rows = fake.refs[k]

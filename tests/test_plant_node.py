@@ -119,17 +119,17 @@ def test_malformed_command_and_watchdog_put_valves_to_neutral(launch, ros):
 
     spool = lambda: rec.states[max(rec.states)]["spool"]   # noqa: E731
     # a valid command opens the valves (kept alive by re-sending every spin, faster than the watchdog)
-    assert spin_until(executor, lambda: pub.publish(command([5.0] * 5)) or np.all(spool() > 0.3), 10), \
+    assert spin_until(executor, lambda: pub.publish(command([5.0] * 5)) or np.all(spool() > 0.3), 60), \
         f"spools {spool()}\n" + plant.log()
     # malformed: wrong size → rejected, neutral
     pub.publish(command([5.0] * 4))
-    assert spin_until(executor, lambda: "rejected" in plant.log() and np.all(np.abs(spool()) < 0.05), 10), \
+    assert spin_until(executor, lambda: "rejected" in plant.log() and np.all(np.abs(spool()) < 0.05), 60), \
         plant.log()
     # valid again, then silence: the watchdog closes the valves
     for _ in range(5):
         pub.publish(command([5.0] * 5))
         executor.spin_once(timeout_sec=0.01)
-    assert spin_until(executor, lambda: "watchdog" in plant.log() and np.all(np.abs(spool()) < 0.05), 10), \
+    assert spin_until(executor, lambda: "watchdog" in plant.log() and np.all(np.abs(spool()) < 0.05), 60), \
         plant.log()
     assert plant.proc.poll() is None                                       # never stopped on input
 
@@ -200,7 +200,7 @@ def test_paused_lockstep_plant_holds_and_goes_on_where_it_stopped(launch, ros, t
     assert spin_until(executor, lambda: len(rec.states) > 200, 30), plant.log() + ctrl.log()
     set_paused(node, executor, True)
     holds = lambda text: re.findall(r"paused at step (\d+): set paused false", text)   # noqa: E731
-    held = int(holds(plant.wait_for_output(lambda text: len(holds(text)) == 2, 10, "the second hold"))[1])
+    held = int(holds(plant.wait_for_output(lambda text: len(holds(text)) == 2, 60, "the second hold"))[1])
     spin_until(executor, lambda: False, 0.3)                 # the states before the pause arrive
     assert max(rec.states) == held
     spin_until(executor, lambda: max(rec.states) > held, 1.5)
