@@ -51,16 +51,18 @@ def test_a_flood_of_bad_commands_cannot_drown_the_log(launch, ros):
     pub = node.create_publisher(Float64MultiArray, "valve_command", QOS)
     assert spin_until(executor, lambda: len(states) > 5 and pub.get_subscription_count() > 0, 30), plant.log()
     before = len(plant.log().splitlines())
-    msg, sent, end = nan_command(5), 0, time.monotonic() + 3.0
-    while time.monotonic() < end:
+    # at least 3 s and at least 5000 messages, however slow this machine is (the hang guard: 120 s)
+    msg, sent, start = nan_command(5), 0, time.monotonic()
+    while (sent < 5000 or time.monotonic() < start + 3.0) and time.monotonic() < start + 120.0:
         pub.publish(msg)
         sent += 1
         if sent % 200 == 0:
             executor.spin_once(timeout_sec=0)
+    flood = time.monotonic() - start
     values, status = diagnostics(node, executor, "plant")
     lines = [line for line in plant.log().splitlines()[before:] if "rejected" in line]
-    assert sent > 5000, sent
-    assert 1 <= len(lines) <= 8, lines                      # ≈ one per second of flood
+    assert sent >= 5000, sent
+    assert 1 <= len(lines) <= flood + 5, (flood, lines)     # ≈ one per second of flood
     assert "in the last" in lines[-1]                       # the line carries the count
     rejected = int(values.get("valve_command rejected, valves to neutral", 0))
     superseded = int(values.get("valve_command superseded", 0))
