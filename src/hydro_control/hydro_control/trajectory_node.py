@@ -23,6 +23,12 @@ publishes), a non-zero stamp is a time on the reference's axis (step · dt, the 
 lockstep). A malformed one (unknown joint, non-increasing times, NaN, sizes, beyond the robot's
 limits, …) is rejected with a logged reason and the previous reference continues.
 
+``follow_joint_trajectory`` (control_msgs/FollowJointTrajectory, the action of JTC that MoveIt
+drives) and ``controller_state`` (control_msgs/JointTrajectoryControllerState):
+:mod:`hydro_control.follow_joint_trajectory` — a goal's trajectory is accepted as a
+``joint_trajectory`` message is, checked against the goal's tolerances on the measured
+``joint_states``, preempted, canceled (hold), its parameters ``constraints.*``.
+
 Limits: a source that starts outside the robot's limits (joint limits, platform3's leg range) is
 refused at start (exit 2); one that leaves them later (the built-in trajectories run for ever:
 T2 leaves platform3's workspace at about 25 s) is held at its last reachable pose, at rest, logged
@@ -44,6 +50,7 @@ from hydro_common.parameters import declare
 from hydro_common.step_node import ReferenceOutput, StepHost
 from hydro_sim.model import load_model
 
+from .follow_joint_trajectory import FollowJointTrajectoryServer
 from .joint_trajectory import TrajectoryError, plant_limits
 from .reference_source import ReferenceSource
 from .trajectories import TRAJECTORIES, make_reference
@@ -70,6 +77,7 @@ class TrajectoryNode(Node):
         self.source.check_start(robot, name)
         self.host = StepHost(self)
         self.out = ReferenceOutput(self.health, model.joint_names, self.dt)
+        self.action = FollowJointTrajectoryServer(self, self.source, self.out, self.dt)   # + controller_state
         self.create_subscription(JointTrajectory, "joint_trajectory", self._on_joint_trajectory,
                                  QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         self.host.clock(Float64MultiArray, "hydraulics/state", lambda m: (*HYDRAULICS.read(m).stamp, None))
