@@ -3,10 +3,11 @@ its ``controller_state`` topic (control_msgs/JointTrajectoryControllerState), as
 JointTrajectoryController (JTC) serves them, so MoveIt can drive the simulated arm (rclpy adapter;
 the rules are :mod:`hydro_control.trajectory_goal`, the interpolation :mod:`hydro_control.joint_trajectory`).
 
-Names are relative to the node's namespace: ``follow_joint_trajectory`` (JTC's is
-``<controller>/follow_joint_trajectory``: push a namespace with ``-r __ns:=/arm_controller`` or
-remap, e.g. ``-r follow_joint_trajectory:=arm_controller/follow_joint_trajectory``), and
-``controller_state``.
+Names are relative to the node's namespace: ``follow_joint_trajectory`` (``-r __ns:=/arm1`` makes
+it ``/arm1/follow_joint_trajectory``) and ``controller_state``. JTC's action is
+``<controller>/follow_joint_trajectory``, what MoveIt's controller list names; rcl does not apply a
+``-r`` remapping to an action's name (checked: ``-r follow_joint_trajectory:=…`` leaves it), so the
+parameter ``action_name`` sets it, e.g. ``-p action_name:=arm_controller/follow_joint_trajectory``.
 
 A goal is checked (:func:`~hydro_control.trajectory_goal.check_goal`, its tolerances, then the
 trajectory as the ``joint_trajectory`` topic's: :meth:`ReferenceSource.accept`) and, if followable,
@@ -36,7 +37,7 @@ controller node's ``valve_command``), speed_scaling_factor 1.
 Parameters (JTC's ``constraints``, the defaults a goal's 0 keeps): ``constraints.goal_time`` (s, 0:
 wait for the goal tolerance for ever), ``constraints.stopped_velocity_tolerance`` (0.01, joint units
 per s), ``constraints.<joint>.trajectory`` and ``constraints.<joint>.goal`` (position, 0: not checked);
-``state_publish_rate``, ``action_monitor_rate`` (Hz of simulation time).
+``state_publish_rate``, ``action_monitor_rate`` (Hz of simulation time), ``action_name``.
 """
 from __future__ import annotations
 
@@ -121,7 +122,8 @@ class FollowJointTrajectoryServer:
                                                QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         node.create_subscription(JointState, "joint_states", self._on_joint_states,
                                  QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE), raw=True)
-        self.server = ActionServer(node, FollowJointTrajectory, "follow_joint_trajectory",
+        action = declare(node, "action_name", "follow_joint_trajectory", "the action's name (start only)")
+        self.server = ActionServer(node, FollowJointTrajectory, action,
                                    execute_callback=self._finish, goal_callback=lambda _goal: GoalResponse.ACCEPT,
                                    handle_accepted_callback=self._on_goal, cancel_callback=self._on_cancel)
 
