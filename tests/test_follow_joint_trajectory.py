@@ -16,7 +16,7 @@ from trajectory_msgs.msg import JointTrajectoryPoint
 
 from conftest import spin_until
 
-pytestmark = [pytest.mark.dds, pytest.mark.slow, pytest.mark.timeout(420)]
+pytestmark = [pytest.mark.dds, pytest.mark.timeout(420)]
 ROBOT, NAMES = "pbvs_arm5", ["swing", "big_arm", "small_arm", "wrist", "gripper"]
 START = [0.362544, 1.157426, -2.278247, -0.449975, 0.0]      # config/scenarios/pbvs_arm5_closed_loop.yaml
 CONTROLLER = "backstepping"                                  # the scenario's controller
@@ -92,6 +92,7 @@ class Loop:
         return self.states[max(self.states)]
 
 
+@pytest.mark.slow
 def test_a_goal_moves_the_arm_within_its_goal_tolerance_and_controller_state_reports_it(launch, ros):
     loop = Loop(launch, ros)
     q0, _ = loop.last()
@@ -145,6 +146,7 @@ def test_a_goal_moves_the_arm_within_its_goal_tolerance_and_controller_state_rep
     assert np.allclose(m.reference.positions, target) and np.allclose(m.error.positions, np.array(target) - q)
 
 
+@pytest.mark.slow
 def test_preemption_cancel_and_a_malformed_goal(launch, ros):
     loop = Loop(launch, ros)
     far = list(np.add(START, [0.5, 0.3, 0.5, 0.3, 0.0]))
@@ -189,3 +191,83 @@ def test_preemption_cancel_and_a_malformed_goal(launch, ros):
     print(f"canceled at {t_cancel / 1000:.3f} s holding {held.tolist()}; 2 s later |q - held| = "
           f"{np.round(np.abs(q - held), 5).tolist()}")
     assert np.all(np.abs(q - held) <= 0.01) and np.all(np.abs(qd) < 0.05)     # at rest (the gripper: see TOLERANCE)
+
+
+# -- in process: the server's rules on messages given by hand ---------------------------------------
+class Handle:
+    """A stand-in for rclpy's ServerGoalHandle: what the server asks of it, recorded."""
+
+    def __init__(self, goal, uuid):
+        self.request, self.goal_id = goal, type("GoalId", (), {"uuid": bytes([uuid] * 16)})()
+        self.calls, self.feedback, self.is_cancel_requested = [], [], False
+
+    def execute(self):
+        self.calls.append("execute")
+
+    def publish_feedback(self, feedback):
+        self.feedback.append(feedback)
+
+    def succeed(self):
+        self.calls.append("succeed")
+
+    def abort(self):
+        self.calls.append("abort")
+
+    def canceled(self):
+        self.calls.append("canceled")
+
+
+def joint_state(k, q, qd):
+    from rclpy.serialization import serialize_message
+    msg = JointState(name=NAMES, position=list(q), velocity=list(qd), effort=[0.0] * 5)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = k // 1000, (k % 1000) * 1_000_000
+    return serialize_message(msg)
+
+
+def test_a_path_violation_aborts_and_holds_the_measured_position_and_a_topic_trajectory_ends_a_goal(ros):
+    from rclpy.parameter import Parameter
+    from hydro_control.trajectory_node import TrajectoryNode
+    node, _ = ros
+    traj = TrajectoryNode(context=node.context, parameter_overrides=[
+        Parameter("robot", value=ROBOT), Parameter("initial_positions", value=START)])
+    server = traj.action
+    traj.out.last_step = 99                              # the node has published the reference of step 99
+    target = list(np.add(START, [0.1, 0.0, 0.0, 0.0, 0.0]))
+    handle = Handle(make_goal(NAMES, [(1.0, target)], path_tolerance=[("swing", 0.02)]), 1)
+    server._on_goal(handle)
+    assert handle.calls == [] and server.goal.handle is handle                 # running, from step 100
+    q = np.array(START)
+    server._on_joint_states(joint_state(99, q, np.zeros(5)))                   # the previous reference's
+    assert handle.feedback == []
+    server._on_joint_states(joint_state(100, q, np.zeros(5)))                  # its first step: feedback
+    [first] = handle.feedback
+    assert seconds_of(first.desired.time_from_start) == 0.0 and np.allclose(first.desired.positions, START)
+    # swing lags 0.021 rad behind the ramp (0.1 rad/s) at step 300: aborted, holding that position
+    late = q + [0.1 * 0.2 - 0.021, 0.0, 0.0, 0.0, 0.0]
+    server._on_joint_states(joint_state(300, late, np.zeros(5)))
+    assert handle.calls == ["execute"] and server.goal is None
+    result = server._finish(handle)
+    assert handle.calls == ["execute", "abort"] and result.error_code == Result.PATH_TOLERANCE_VIOLATED
+    assert result.error_string == ("Aborted due to path tolerance violation at t = 0.3 s: "
+                                   "swing position error 0.021 > 0.02")
+    assert seconds_of(handle.feedback[-1].desired.time_from_start) == pytest.approx(0.2)   # the last sample's
+    rows = traj.source.rows(101)
+    assert np.allclose(rows[0], late) and not np.any(rows[1:])
+    # a joint_trajectory message accepted while a goal runs replaces its trajectory: the goal ends
+    second = Handle(make_goal(NAMES, [(1.0, target)]), 2)
+    server._on_goal(second)
+    traj._on_joint_trajectory(make_goal(NAMES, [(2.0, START)]).trajectory)
+    server._on_joint_states(joint_state(301, late, np.zeros(5)))
+    result = server._finish(second)
+    assert second.calls == ["execute", "abort"] and result.error_code == Result.INVALID_GOAL
+    assert result.error_string == "Current goal preempted by a joint_trajectory message."
+    # a goal stamped in the past (simulation time) is refused with OLD_HEADER_TIMESTAMP
+    old = make_goal(NAMES, [(0.05, START)])
+    old.trajectory.header.stamp.sec, old.trajectory.header.stamp.nanosec = 0, 100_000_000     # 0.1 + 0.05 < 0.1
+    third = Handle(old, 3)
+    traj.out.last_step = 199
+    server._on_goal(third)
+    result = server._finish(third)
+    assert third.calls == ["execute", "abort"] and result.error_code == Result.OLD_HEADER_TIMESTAMP
+    assert "ends in the past (0.15 s < 0.2 s)" in result.error_string
+    traj.destroy_node()
