@@ -113,7 +113,7 @@ def test_a_goal_moves_the_arm_within_its_goal_tolerance_and_controller_state_rep
     assert loop.spin(lambda: max(loop.states) > end + 1000)
     inside = lambda k: (np.all(np.abs(loop.states[k][0] - target) <= 0.01)       # noqa: E731
                         and np.all(np.abs(loop.states[k][1]) <= 0.05))
-    reached = next(k for k in range(end, max(loop.states)) if inside(k))
+    reached = next(k for k in range(end, max(loop.states)) if k in loop.states and inside(k))
     assert all(k in loop.states for k in range(end, reached + 1))
     assert loop.spin(lambda: any(round(stamp(f) * 1000) == reached for f in feedback), 30)
     final = feedback[-1]
