@@ -64,8 +64,13 @@ def test_record_info_play_echo(launch, ros, domain_id, tmp_path):
     field = subprocess.run([HYDRO, "topic", "echo", "joint_states", "--once", "--field", "name.1"],
                            capture_output=True, text=True, timeout=60, env=env_for(domain_id))
     assert yaml.safe_load(field.stdout.split("---")[0]) == "big_arm"
-    listing = subprocess.run([HYDRO, "topic", "list", "-t"], capture_output=True, text=True, timeout=60,
-                             env=env_for(domain_id))
+    # `topic list` reports what discovery found within its --wait window (as ros2 topic list does):
+    # asked again until the plant's topics are there (a loaded machine discovers slowly; 60 s hang guard)
+    for _ in range(12):
+        listing = subprocess.run([HYDRO, "topic", "list", "-t", "--wait", "5"], capture_output=True, text=True,
+                                 timeout=60, env=env_for(domain_id))
+        if "/joint_states" in listing.stdout:
+            break
     assert "/joint_states [sensor_msgs/msg/JointState]" in listing.stdout
 
     # record while 300 joint_states (~1.5 s at 200 Hz) reach this process after both topics matched

@@ -131,7 +131,9 @@ def test_goal_served_and_called_across_processes(launch, ros):
     node.create_subscription(TFMessage, "/tf", tfs.append, 10)
     assert spin_until(executor, client.server_is_ready, 60), "no FollowJointTrajectory server in 60 s"
 
-    def call(goal):
+    def call(goal, feedbacks=0):
+        """(status, result, feedback) of a goal; feedback and result travel on different topics, so
+        the feedback expected may arrive after the result: waited for too (a hang guard only)."""
         feedback = []
         sent = client.send_goal_async(goal, feedback_callback=lambda m: feedback.append(m.feedback))
         assert spin_until(executor, sent.done, 60), "goal not answered in 60 s"
@@ -139,6 +141,7 @@ def test_goal_served_and_called_across_processes(launch, ros):
         assert handle.accepted
         result = handle.get_result_async()
         assert spin_until(executor, result.done, 60), "no result in 60 s"
+        spin_until(executor, lambda: len(feedback) >= feedbacks, 60)
         return result.result().status, result.result().result, feedback
 
     goal = FollowJointTrajectory.Goal()
@@ -148,7 +151,7 @@ def test_goal_served_and_called_across_processes(launch, ros):
                               for i, p in enumerate(points)]
     goal.path_tolerance = [JointTolerance(name="j1", position=0.05)]
     goal.goal_time_tolerance = Duration(sec=0, nanosec=250_000_000)
-    status, result, feedback = call(goal)
+    status, result, feedback = call(goal, feedbacks=len(points))
     assert status == GoalStatus.STATUS_SUCCEEDED
     assert result.error_code == FollowJointTrajectory.Result.SUCCESSFUL
     assert result.error_string == ("points=3 last=[0.5, 0.75] goal_time_tolerance=0.250000000 "
