@@ -62,6 +62,12 @@ class Loop:
                       launch("hydro_control", "controller_node", "-p", f"robot:={ROBOT}", "-p", f"controller:={CONTROLLER}"),
                       launch("hydro_control", "trajectory_node", *common, "-p", "trajectory:=hold")]
         self.client = ActionClient(self.node, FollowJointTrajectory, "follow_joint_trajectory")
+        # every feedback message as sent, by goal: rclpy's client drops a goal's feedback once its
+        # result is in, and the last feedback and the result travel apart (either may come first)
+        self.feedback = {}
+        self.node.create_subscription(
+            FollowJointTrajectory.Impl.FeedbackMessage, "follow_joint_trajectory/_action/feedback",
+            lambda m: self.feedback.setdefault(bytes(m.goal_id.uuid), []).append(m.feedback), QOS)
         assert spin_until(self.executor, self.client.server_is_ready, 120), self.logs()
         assert self.spin(lambda: len(self.states) > 100), self.logs()         # the loop runs
 
@@ -77,12 +83,11 @@ class Loop:
 
     def send(self, goal):
         """(goal handle, result future, feedback list) of an accepted goal."""
-        feedback = []
-        sent = self.client.send_goal_async(goal, feedback_callback=lambda m: feedback.append(m.feedback))
+        sent = self.client.send_goal_async(goal)
         assert self.spin(sent.done, 60), "goal not answered"
         handle = sent.result()
         assert handle.accepted
-        return handle, handle.get_result_async(), feedback
+        return handle, handle.get_result_async(), self.feedback.setdefault(bytes(handle.goal_id.uuid), [])
 
     def result(self, future):
         assert self.spin(future.done), "no result\n" + self.logs()
