@@ -53,6 +53,9 @@ $(VENV)/.hydro-dev: $(VENV)/.deps-installed $(DEV_INPUTS) | $(VENV)/.interfaces-
 	rm -f $(VENV)/.hydro-installed
 	rm -rf $(addprefix $(VENV)/share/,$(notdir $(PKGS)))
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation $(foreach p,$(PKGS),-e $(p))
+	# what a regular install leaves behind in site-packages after pip removed its files (numba's
+	# caches in __pycache__) would be a namespace package that hides the editable one
+	$(PY) -c "import shutil, sysconfig; [shutil.rmtree(f'{sysconfig.get_paths()[\"purelib\"]}/{p}', True) for p in '$(notdir $(PKGS))'.split()]"
 	$(PY) ros2_ws/bootstrap.py
 	rm -rf $(addsuffix /build,$(PKGS)) $(addsuffix /*.egg-info,$(PKGS))
 	touch $@
