@@ -311,8 +311,9 @@ class StepCore:
         keep = self.newest - 2 * (self.lead + self.decimation + self._ahead) - 2
         for j in [j for j in self._sent if j < keep]:
             del self._sent[j]
-        for j in [j for j in self._fate if j < self.newest - self.buffer]:
-            del self._fate[j]
+        if len(self._fate) > 2 * self.buffer:                # amortised: not a scan per step
+            for j in [j for j in self._fate if j < self.newest - self.buffer]:
+                del self._fate[j]
         floor = (self.next if self.mode == LOCKSTEP else self.newest - self.buffer)
         for name, slots in self._inputs.items():
             if self.mode == REALTIME and name != self.clock.name and not self._by_name[name].same_step:
