@@ -1,12 +1,13 @@
 #!/usr/bin/env python3
 """Build the ROS 2 interface packages of ros2_ws/interfaces/ into the venv (make venv runs it).
 
-No wheel of control_msgs or tf2_msgs exists on the package index, so their interfaces (the
-FollowJointTrajectory action MoveIt drives an arm with, JointTrajectoryControllerState, TFMessage of
-/tf) are generated here with the PyPI rosidl generator, typesupport and ament_cmake wheels and plain
-CMake (the `cmake` wheel), as colcon would build an ament_cmake package, and installed into the
-venv, which is the ament prefix (share/, lib/, lib/pythonX.Y/site-packages/). The packages keep the
-upstream names and fields, so their type hashes are upstream's (tests/test_interfaces.py).
+No wheel of control_msgs, tf2_msgs or controller_manager_msgs exists on the package index, so their
+interfaces (the FollowJointTrajectory action MoveIt drives an arm with, JointTrajectoryControllerState,
+TFMessage of /tf, the controller manager's list/load/configure/switch/unload services) are generated
+here with the PyPI rosidl generator, typesupport and ament_cmake wheels and plain CMake (the `cmake`
+wheel), as colcon would build an ament_cmake package, and installed into the venv, which is the
+ament prefix (share/, lib/, lib/pythonX.Y/site-packages/). The packages keep the upstream names and
+fields, so their type hashes are upstream's (tests/test_interfaces.py).
 
 Cached: the build folder is <venv>/.interfaces-<key>, the key a hash of the interface files, this
 script, wheel_fixes.cmake and the versions of Python, numpy, cmake and every ros-* distribution
@@ -29,7 +30,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 INTERFACES = HERE / "interfaces"
 FIXES = INTERFACES / "wheel_fixes.cmake"
-PACKAGES = ("tf2_msgs", "control_msgs")          # built in this order (neither needs the other)
+PACKAGES = ("tf2_msgs", "control_msgs", "controller_manager_msgs")   # built in this order (none needs another)
 STAMP = "installed"                               # in the cache folder: what the build installed
 
 

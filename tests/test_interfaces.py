@@ -1,7 +1,8 @@
 """The ROS interface packages make venv builds (ros2_ws/build_interfaces.py): control_msgs'
-FollowJointTrajectory, JointTolerance, JointComponentTolerance, JointTrajectoryControllerState and
-tf2_msgs' TFMessage import, have upstream's fields, and carry upstream's type hashes — so MoveIt,
-ros2cli and RViz/Foxglove see the real types — and an action goal goes across two processes."""
+FollowJointTrajectory, JointTolerance, JointComponentTolerance, JointTrajectoryControllerState,
+tf2_msgs' TFMessage and controller_manager_msgs' controller-manager services import, have upstream's
+fields, and carry upstream's type hashes — so MoveIt, ros2cli and RViz/Foxglove see the real types —
+and an action goal goes across two processes."""
 import ctypes
 from pathlib import Path
 
@@ -11,6 +12,8 @@ from conftest import PREFIX, spin_until
 
 from control_msgs.action import FollowJointTrajectory
 from control_msgs.msg import JointComponentTolerance, JointTolerance, JointTrajectoryControllerState
+from controller_manager_msgs.msg import ChainConnection, ControllerState
+from controller_manager_msgs.srv import SwitchController
 from tf2_msgs.msg import TFMessage
 
 SERVER = Path(__file__).parent / "nodes" / "fjt_server.py"
@@ -25,6 +28,14 @@ SERVER = Path(__file__).parent / "nodes" / "fjt_server.py"
 #   (rosbags 0.11.9, Typestore.hash_rihs01) from the upstream .msg of ros-controls/control_msgs
 #   (branch jazzy). rosbags gives exactly the published hashes above from their upstream definitions,
 #   and the published pre-5.3 state hash RIHS01_6cb9ac08… from the pre-5.3 definition.
+# - controller_manager_msgs (ros-controls/ros2_control, branch jazzy, 4.46.0): rosbags' RIHS01 of the
+#   upstream .msg/.srv files — a service's Request, Response, Event (service_msgs/ServiceEventInfo info,
+#   Request[<=1] request, Response[<=1] response) and the service type (request_message,
+#   response_message, event_message) registered as messages under their srv names, and ServiceEventInfo
+#   with client_gid uint8[16] (rosidl's reading of the msg alias char; rosbags' typestore keeps char).
+#   SwitchController's four hashes equal rosidl_generator_c's output of upstream jazzy builds committed
+#   in the public repositories dhruvigoradia/ros2-warehouse-robot and nicklaus88/franka-sim
+#   (build/controller_manager_msgs/rosidl_generator_c/.../srv/detail/switch_controller__description.c).
 # - TFMessage: rosbags' Jazzy typestore, equal to what `ros2 topic info -v /tf` shows for
 #   robot_state_publisher in public notes (and in many rmw_zenoh key expressions).
 UPSTREAM = {
@@ -48,6 +59,26 @@ UPSTREAM = {
         "RIHS01_739ea7566931944d33830fa10f1bf5e7a7fbdc3172bce7a7eaac642bd6e3ffa4",
     "control_msgs/msg/JointTrajectoryControllerState":
         "RIHS01_51d8dd89cc624cbe9daaeeb4d80d6de9b86168ffdc3be41fefc0953e3c26e480",
+    "controller_manager_msgs/msg/ChainConnection":
+        "RIHS01_2daecd1da4b171f48b291c79747657a651eb1ab8821b68e38b1c88c736bba91c",
+    "controller_manager_msgs/msg/ControllerState":
+        "RIHS01_9a8780ab9814b6032978a07c6c7033cf1a7894ac8d948a6fb72afea07b04cc83",
+    "controller_manager_msgs/srv/ConfigureController":
+        "RIHS01_b5de498113f4eabc7b932e019ca0498d67304b1ca465fe8a426ea89644865ff9",
+    "controller_manager_msgs/srv/ListControllers":
+        "RIHS01_4f8e36bb1fa5afdeba45c2d56ae6a2097b1493a253f961dd6290c085033bd189",
+    "controller_manager_msgs/srv/LoadController":
+        "RIHS01_e37f7596c50c88cf8cb7a10cd376ff7579850cc63b5e787e9c8f11981f9ab4d2",
+    "controller_manager_msgs/srv/SwitchController":
+        "RIHS01_d4ad10aa5da7808bc522d55d4123d8ef79de73d049d165639d7663ac37cc9895",
+    "controller_manager_msgs/srv/SwitchController_Event":
+        "RIHS01_4b6895b5e983daaa9f3fc5adbf26b42a4d0780ece941ac4ca5864c33063cc99d",
+    "controller_manager_msgs/srv/SwitchController_Request":
+        "RIHS01_d258d35c1ce6d7469e0155900202519be21f82c2641393540babd728a09cfa50",
+    "controller_manager_msgs/srv/SwitchController_Response":
+        "RIHS01_b7e90d1a67a2e4e3da7064ffb328cfe3111147a1a55cafaafd73b1d66681a251",
+    "controller_manager_msgs/srv/UnloadController":
+        "RIHS01_4055728e84c041348648d7f808c6681562000e3a9ce9fbb42c3350df25773f16",
     "tf2_msgs/msg/TFMessage":
         "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087",
 }
@@ -80,6 +111,17 @@ FIELDS = {
         "multi_dof_reference": MDOF_POINT, "multi_dof_feedback": MDOF_POINT, "multi_dof_error": MDOF_POINT,
         "multi_dof_output": MDOF_POINT, "speed_scaling_factor": "double"},
     TFMessage: {"transforms": "sequence<geometry_msgs/TransformStamped>"},
+    ControllerState: {
+        "name": "string", "state": "string", "type": "string", "is_async": "boolean", "update_rate": "uint16",
+        "claimed_interfaces": "sequence<string>", "required_command_interfaces": "sequence<string>",
+        "required_state_interfaces": "sequence<string>", "is_chainable": "boolean", "is_chained": "boolean",
+        "exported_state_interfaces": "sequence<string>", "reference_interfaces": "sequence<string>",
+        "chain_connections": "sequence<controller_manager_msgs/ChainConnection>"},
+    ChainConnection: {"name": "string", "reference_interfaces": "sequence<string>"},
+    SwitchController.Request: {
+        "activate_controllers": "sequence<string>", "deactivate_controllers": "sequence<string>",
+        "strictness": "int32", "activate_asap": "boolean", "timeout": "builtin_interfaces/Duration"},
+    SwitchController.Response: {"ok": "boolean", "message": "string"},
 }
 
 
@@ -94,6 +136,8 @@ def test_constants_are_upstreams():
             r.PATH_TOLERANCE_VIOLATED, r.GOAL_TOLERANCE_VIOLATED) == (0, -1, -2, -3, -4, -5)
     c = JointComponentTolerance
     assert (c.X_AXIS, c.Y_AXIS, c.Z_AXIS, c.TRANSLATION, c.ROTATION) == (1, 2, 3, 4, 5)
+    s = SwitchController.Request
+    assert (s.BEST_EFFORT, s.STRICT, s.AUTO, s.FORCE_AUTO) == (1, 2, 3, 4)
 
 
 class _TypeHash(ctypes.Structure):
