@@ -338,14 +338,14 @@ def test_sqlite3_storage_and_play_options(launch, ros, domain_id, tmp_path):
     node.create_subscription(JointState, "joint_states", lambda m: got.append(m), QOS)
     node.create_subscription(Clock, "/clock", lambda m: clocks.append(m), QOS)
     node.create_subscription(Float64MultiArray, "hydraulics/state", lambda m: other.append(m), QOS)
-    player = launch.command(HYDRO, "bag", "play", bag, "--topics", "/joint_states", "--clock", "--rate", "5",
+    player = launch.command(HYDRO, "bag", "play", bag, "--topics", "/joint_states", "--clock-topics-all", "--rate", "5",
                             "--wait-matching", "30")
     assert spin_until(executor, lambda: player.proc.poll() is not None and len(got) >= topics["/joint_states"], 90), \
         f"{len(got)} of {topics['/joint_states']} replayed\n" + player.log()
     assert player.wait_exit(10) == 0, player.log()
     spin_until(executor, lambda: False, 0.3)          # a quiet window: other topics would arrive now
     assert len(got) == topics["/joint_states"] and not other       # only the selected topic
-    assert len(clocks) == len(got)                                  # a /clock before every message
+    assert len(clocks) == len(got)                # a /clock before every message (no /clock in a realtime bag)
 
 
 @pytest.mark.dds

@@ -169,7 +169,27 @@ def cmd_info(args) -> int:
     return 0
 
 
+CLOCK_TOPIC, CLOCK_TYPE = "/clock", "rosgraph_msgs/msg/Clock"
+
+
+def recorded_clock(connections):
+    """The bag's recorded ``/clock`` connection (a lockstep plant's simulation time), or None."""
+    return next((c for c in connections if c.topic == CLOCK_TOPIC and c.msgtype == CLOCK_TYPE), None)
+
+
 def cmd_play(args) -> int:
+    """Replay a bag at its recorded (receive-time) spacing, scaled by --rate. The clock, one only:
+
+    * the bag has a recorded ``/clock`` (a lockstep run: the plant's simulation time, which every
+      recorded header is stamped in): it is replayed as the clock, with --clock or without (with it,
+      also when --topics leaves it out), and the player publishes none of its own;
+    * else ``--clock [HZ]`` publishes the player's time (the bag's receive times, advancing at --rate)
+      at HZ (40 Hz if not given), ``--clock-topics-all`` / ``--clock-topics T…`` before each replayed
+      message (of those topics), as ``ros2 bag play`` does.
+
+    ``ros2 bag play --clock`` (rosbag2 jazzy, since #1646) instead leaves the recorded ``/clock`` out and
+    publishes the receive times: for a lockstep bag that is the recording's wall time (1.8e9 s) against
+    headers in simulation time (0–T s); hydro keeps the simulation time and says so in one line."""
     if not args.rate > 0:
         print("error: --rate must be positive", file=sys.stderr)
         return 2
@@ -179,14 +199,29 @@ def cmd_play(args) -> int:
     except Exception as exc:
         print(f"error: {args.bag}: {exc}", file=sys.stderr)
         return 1
-    rclpy.init()
-    node = Node("hydro_bag_play", start_parameter_services=False)
     wanted = set(args.topics or [])
     conns = [c for c in reader.connections if not wanted or c.topic in wanted]
+    clock_on = {c.topic for c in conns} if args.clock_topics_all else set(args.clock_topics or [])
+    bag_clock = recorded_clock(reader.connections)
+    if (args.clock or clock_on) and bag_clock is not None:
+        if bag_clock not in conns:
+            conns.append(bag_clock)
+        print(f"hydro bag play: the bag has its recorded {CLOCK_TOPIC} (simulation time): replaying it as the "
+              "one clock, the player publishes none (ros2 bag play --clock would drop it and publish the "
+              "recording's receive times, wall time)", flush=True)
+        clock_hz, clock_on = 0.0, set()
+    else:
+        clock_hz = args.clock or 0.0
+    rclpy.init()
+    node = Node("hydro_bag_play", start_parameter_services=False)
     pubs = {c.id: node.create_publisher(import_type(c.msgtype), c.topic, playback_qos(c)) for c in conns}
-    clock_pub = None
-    if args.clock:
-        clock_pub = node.create_publisher(Clock, "/clock", 10)
+    clock_pub = node.create_publisher(Clock, CLOCK_TOPIC, 10) if clock_hz or clock_on else None
+
+    def publish_clock(ns: int):
+        c = Clock()
+        c.clock.sec, c.clock.nanosec = divmod(int(ns), 1_000_000_000)
+        clock_pub.publish(c)
+
     end = time.monotonic() + args.wait_matching
     while time.monotonic() < end and not all(p.get_subscription_count() for p in pubs.values()):
         rclpy.spin_once(node, timeout_sec=0.05)
@@ -195,19 +230,29 @@ def cmd_play(args) -> int:
         while time.monotonic() < settle:
             rclpy.spin_once(node, timeout_sec=0.05)
     count = 0
+    period = 1.0 / clock_hz if clock_hz else None
     try:
         while True:
-            t0_bag, t0_wall = None, time.monotonic()
+            t0_bag, t0_wall, tick = None, time.monotonic(), None
             for conn, stamp, data in reader.messages(connections=conns):
                 if t0_bag is None:
                     t0_bag = stamp
+                    if period is not None:
+                        publish_clock(t0_bag)                    # the starting time, then every period
+                        tick = t0_wall + period
                 due = t0_wall + (stamp - t0_bag) / 1e9 / args.rate
-                while (wait := due - time.monotonic()) > 0:
-                    rclpy.spin_once(node, timeout_sec=min(wait, 0.05))
-                if clock_pub is not None:
-                    c = Clock()
-                    c.clock.sec, c.clock.nanosec = divmod(stamp, 1_000_000_000)
-                    clock_pub.publish(c)
+                while True:
+                    now = time.monotonic()
+                    if tick is not None and tick <= now < due:
+                        publish_clock(t0_bag + (now - t0_wall) * args.rate * 1e9)
+                        tick = max(tick + period, now)
+                        continue
+                    if now >= due:
+                        break
+                    rclpy.spin_once(node, timeout_sec=max(0.0, min(due - now, 0.05,
+                                                                   tick - now if tick is not None else 0.05)))
+                if conn.topic in clock_on:
+                    publish_clock(stamp)
                 pubs[conn.id].publish(data)
                 count += 1
             if not args.loop:

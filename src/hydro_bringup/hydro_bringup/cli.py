@@ -31,6 +31,17 @@ from hydro_common.errors import ModelError
 # does not load pinocchio, the plants and viser, nor ``hydro view BAG`` rclpy.
 
 
+def positive_float(text: str) -> float:
+    """argparse type: a number > 0 (as ros2bag's positive_float)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return value
+
+
 def build_parser():
     parser = argparse.ArgumentParser(prog="hydro", description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
@@ -93,7 +104,15 @@ def build_parser():
     p.add_argument("-r", "--rate", type=float, default=1.0)
     p.add_argument("-l", "--loop", action="store_true")
     p.add_argument("--topics", nargs="*")
-    p.add_argument("--clock", action="store_true", help="publish /clock with the bag time")
+    clock = p.add_mutually_exclusive_group()
+    clock.add_argument("--clock", type=positive_float, nargs="?", const=40.0, default=0.0, metavar="HZ",
+                       help="publish /clock at HZ (40 if not given), the player's time (the bag's receive times "
+                            "at --rate), as ros2 bag play --clock; a bag with a recorded /clock (lockstep: "
+                            "simulation time) replays that one instead and publishes none of its own")
+    clock.add_argument("--clock-topics", nargs="+", default=[], metavar="TOPIC",
+                       help="publish /clock (the message's receive time) before each message of these topics")
+    clock.add_argument("--clock-topics-all", action="store_true",
+                       help="publish /clock (the message's receive time) before each replayed message")
     p.add_argument("--wait-matching", type=float, default=2.0, help="wait for subscribers, s")
     p = sub.add_parser("report", help="results table and plots of a recorded run")
     p.add_argument("bag")
