@@ -100,3 +100,97 @@ def test_play_clock_without_a_recorded_clock_publishes_the_players_time(launch, 
             assert clocks == stamps
         for sub in subs:
             node.destroy_subscription(sub)
+
+
+def test_run_help_lists_the_packages_and_executables_of_the_ament_index():
+    """`hydro run --help` lists `PACKAGE EXECUTABLE` as ros2 pkg executables does: every console
+    script our packages declare (their installed metadata), and exactly the executable files under
+    lib/<pkg> of the packages that ament_index_python finds."""
+    from importlib import metadata
+    from ament_index_python.packages import get_packages_with_prefixes
+    env = dict(os.environ, AMENT_PREFIX_PATH=str(PREFIX))
+    out = subprocess.run([HYDRO, "run", "--help"], capture_output=True, text=True, timeout=60, env=env)
+    assert out.returncode == 0, out.stderr
+    listed = {tuple(line.split()) for line in out.stdout.split("as ros2 pkg executables):", 1)[1].splitlines()
+              if line.strip()}
+    declared = {(setup.parent.name, ep.name) for setup in (REPO / "src").glob("*/setup.py")
+                for ep in metadata.distribution(setup.parent.name).entry_points if ep.group == "console_scripts"}
+    assert ("hydro_sim", "plant_node") in declared and declared <= listed
+    on_disk = set()
+    for package, prefix in get_packages_with_prefixes().items():
+        lib = os.path.join(prefix, "lib", package)
+        for dirpath, _, files in os.walk(lib):
+            on_disk |= {(package, os.path.relpath(os.path.join(dirpath, f), lib)) for f in files
+                        if os.access(os.path.join(dirpath, f), os.X_OK)}
+    assert listed == on_disk
+
+
+def _walk(parser, path=("hydro",)):
+    """(command path, parser) of every parser and subparser of `hydro`."""
+    yield path, parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from _walk(sub, (*path, name))
+
+
+UNIT = r"(?<![\w'])(s|ms|Hz|Pa|bar|V|m|rad|count|number)(?![\w'])"
+
+
+def test_every_option_states_its_default_and_unit():
+    """Every option of every `hydro` subcommand, as its help renders it (the subcommand's own
+    formatter): a default that is not None/False is shown, and a numeric option names its unit (s,
+    Hz, …) or says it is a count or a number."""
+    import re
+    from hydro_bringup.cli import build_parser
+    missing, unitless, checked = [], [], 0
+    for path, parser in _walk(build_parser()):
+        for action in parser._actions:
+            if not action.option_strings or action.help == argparse.SUPPRESS or "-h" in action.option_strings:
+                continue
+            formatter = parser._get_formatter()
+            formatter.add_argument(action)
+            text = formatter.format_help()
+            flat = "".join(text.split())                      # the same whatever the line wrapping
+            name = f"{' '.join(path)} {action.option_strings[-1]}"
+            checked += 1
+            default = action.default
+            if default is not None and default is not False and "".join(str(default).split()) not in flat:
+                missing.append(f"{name} (default {default!r}): {text.strip()}")
+            numeric = action.type in (int, float) or getattr(action.type, "__name__", "") == "positive_float" \
+                or (isinstance(default, (int, float)) and not isinstance(default, bool))
+            if numeric and not re.search(UNIT, " ".join(text.split())):
+                unitless.append(f"{name}: {text.strip()}")
+    assert checked > 40
+    assert not missing, "\n".join(missing)
+    assert not unitless, "\n".join(unitless)
+
+
+@pytest.mark.dds
+def test_topic_echo_once_timeout_covers_the_wait_for_a_message(ros, domain_id):
+    """`hydro topic echo T --once --timeout S`: a topic on the graph that publishes nothing ends with
+    exit 1 and one line naming it and S; one that never appears too; a message that comes within S
+    (published once the echo's reader has matched) is printed, exit 0."""
+    from std_msgs.msg import String
+    node, executor = ros
+    pub = node.create_publisher(String, "silent", 10)
+    spin_until(executor, lambda: False, 0.2)
+    out = subprocess.run([HYDRO, "topic", "echo", "silent", "--once", "--timeout", "3"],
+                         capture_output=True, text=True, timeout=120, env=env_for(domain_id))
+    assert out.returncode == 1 and out.stdout == ""
+    assert out.stderr.strip() == "error: no message on /silent [std_msgs/msg/String] within 3 s", out.stderr
+    out = subprocess.run([HYDRO, "topic", "echo", "nowhere", "--once", "--timeout", "1"],
+                         capture_output=True, text=True, timeout=120, env=env_for(domain_id))
+    assert out.returncode == 1 and len(out.stderr.strip().splitlines()) == 1, out.stderr
+    assert "topic /nowhere not found within 1 s" in out.stderr
+    echo = subprocess.Popen([HYDRO, "topic", "echo", "silent", "--once", "--timeout", "120"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env_for(domain_id))
+    try:
+        assert spin_until(executor, lambda: pub.get_subscription_count() > 0, 60), "the echo never subscribed"
+        spin_until(executor, lambda: False, 0.5)          # the reader's side of the match
+        pub.publish(String(data="hello"))
+        stdout, stderr = echo.communicate(timeout=120)
+    finally:
+        echo.kill()
+    assert echo.returncode == 0, stderr
+    assert stdout.strip() == "data: hello\n---"

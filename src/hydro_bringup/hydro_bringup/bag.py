@@ -82,7 +82,7 @@ def cmd_record(args) -> int:
     signal.signal(signal.SIGINT, on_signal)
     wanted = {node.resolve_topic_name(t) for t in args.topics}
     try:
-        excluded = [re.compile(x) for x in getattr(args, "exclude_regex", [])]
+        excluded = [re.compile(x) for x in getattr(args, "exclude_regex", None) or []]
     except re.error as exc:
         print(f"error: --exclude-regex: {exc}", file=sys.stderr)
         return 2

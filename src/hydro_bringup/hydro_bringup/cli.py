@@ -42,114 +42,156 @@ def positive_float(text: str) -> float:
     return value
 
 
+class RunHelp(argparse.Action):
+    """``hydro run -h``: the help, then every package's executables from the ament index (listed when
+    asked, not each time ``hydro`` starts)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest, nargs=0, default=default, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from .run import executables_text  # deferred: scans the index
+        parser.epilog = executables_text()
+        parser.print_help()
+        parser.exit()
+
+
+class HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Every subcommand's help: each option's default appended (as ArgumentDefaultsHelpFormatter does),
+    except where there is none (None, False: a flag) or its help already says it (``%(default)s``);
+    units are in the help texts (tests/test_ros2_tools.py checks both)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        default = action.default
+        if (action.option_strings and "%(default)" not in text and default is not argparse.SUPPRESS
+                and default is not None and default is not False):
+            text += " (default: %(default)s)"
+        return text
+
+
 def build_parser():
     parser = argparse.ArgumentParser(prog="hydro", description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("run", help="run a package's executable (like ros2 run)")
-    p.add_argument("package")
-    p.add_argument("executable")
-    p.add_argument("args", nargs=argparse.REMAINDER)
-    p = sub.add_parser("launch", help="run a scenario's nodes as processes")
-    p.add_argument("scenario")
-    p.add_argument("--duration", type=float, help="stop after this much simulation (else wall) time, s")
-    p.add_argument("--record", help="record all topics into this bag folder")
-    p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: a private one)")
-    p.add_argument("--log-dir", help="where the node logs go (default results/logs/<scenario>-<time>)")
+
+    def command(group, name, **kw):
+        return group.add_parser(name, formatter_class=HelpFormatter, **kw)
+
+    p = command(sub, "run", help="run a package's executable (like ros2 run)", add_help=False)
+    p.add_argument("-h", "--help", action=RunHelp, help="show this help and the packages' executables, then exit")
+    p.add_argument("package", help="a package of the ament index (listed below)")
+    p.add_argument("executable", help="one of its executables (lib/<package>/<executable>)")
+    p.add_argument("args", nargs=argparse.REMAINDER, help="passed on to the executable (e.g. --ros-args -p …)")
+    p = command(sub, "launch", help="run a scenario's nodes as processes")
+    p.add_argument("scenario", help="config/scenarios YAML")
+    p.add_argument("--duration", type=float, help="stop after this much time, s: simulation time from a lockstep "
+                   "plant's clock, else wall time (default: the scenario's duration, or until Ctrl-C)")
+    p.add_argument("--record", metavar="DIR", help="record all topics into this bag folder (default: no recording)")
+    p.add_argument("--domain-id", type=int, metavar="N",
+                   help="ROS_DOMAIN_ID, a number 0-232 (default: a private one)")
+    p.add_argument("--log-dir", help="where the node logs go (default: results/logs/<scenario>-<time>)")
     p.add_argument("--quiet", action="store_true", help="do not echo node output")
-    param = sub.add_parser("param", help="list, get, set, dump, describe a node's parameters (like ros2 param)"
-                           ).add_subparsers(dest="verb", required=True)
+    param = command(sub, "param", help="list, get, set, dump, describe a node's parameters (like ros2 param)"
+                    ).add_subparsers(dest="verb", required=True)
     for verb in ("list", "dump", "get", "set", "describe"):
-        p = param.add_parser(verb)
-        p.add_argument("node")
+        p = command(param, verb)
+        p.add_argument("node", help="node name, e.g. /controller")
         if verb in ("get", "set", "describe"):
-            p.add_argument("name")
+            p.add_argument("name", help="parameter name")
         if verb == "set":
             p.add_argument("value", help="YAML, as ros2 param set parses it")
-        p.add_argument("--timeout", type=float, default=5.0, help="s to wait for the node")
-    topic = sub.add_parser("topic", help="list, echo, hz, pub").add_subparsers(dest="verb", required=True)
-    p = topic.add_parser("list")
-    p.add_argument("-t", "--show-types", action="store_true")
-    p.add_argument("--wait", type=float, default=2.5, help="discovery time, s")
-    p = topic.add_parser("echo")
+        p.add_argument("--timeout", type=float, default=5.0, help="wait this long for the node's answer, s")
+    topic = command(sub, "topic", help="list, echo, hz, pub").add_subparsers(dest="verb", required=True)
+    p = command(topic, "list")
+    p.add_argument("-t", "--show-types", action="store_true", help="print each topic's type")
+    p.add_argument("--wait", type=float, default=2.5, help="discovery window, s")
+    p = command(topic, "echo")
     p.add_argument("topic")
-    p.add_argument("--once", action="store_true")
+    p.add_argument("--once", action="store_true", help="print the first message, then exit")
     p.add_argument("--field", help="print only this field (dotted path, e.g. position.0)")
-    p.add_argument("--timeout", type=float, default=10.0, help="wait this long for the topic to appear")
-    p = topic.add_parser("hz")
+    p.add_argument("--timeout", type=float, default=10.0,
+                   help="wait this long, s, for the topic to appear and, with --once, for its first message "
+                        "(counted from the start; none: exit 1 saying so)")
+    p = command(topic, "hz")
     p.add_argument("topic")
-    p.add_argument("--window", type=int, default=1000)
-    p.add_argument("--count", type=int, default=0, help="stop after this many messages (0: never)")
-    p.add_argument("--timeout", type=float, default=10.0)
-    p = topic.add_parser("pub")
+    p.add_argument("--window", type=int, default=1000, help="count of the last messages the rate is computed over")
+    p.add_argument("--count", type=int, default=0, help="stop after this number of messages (0: never)")
+    p.add_argument("--timeout", type=float, default=10.0, help="wait this long for the topic to appear, s")
+    p = command(topic, "pub")
     p.add_argument("topic")
     p.add_argument("type", help="e.g. std_msgs/msg/Float64MultiArray")
     p.add_argument("values", nargs="?", default="{}", help="YAML, e.g. \"{data: [1.0, 2.0]}\"")
-    p.add_argument("--once", action="store_true")
-    p.add_argument("--times", type=int, default=0)
-    p.add_argument("-r", "--rate", type=float, default=1.0)
-    p.add_argument("--wait-matching", type=float, default=2.0, help="wait for a subscriber, s")
-    bag = sub.add_parser("bag", help="record, info, play").add_subparsers(dest="verb", required=True)
-    p = bag.add_parser("record")
-    p.add_argument("-o", "--output", required=True)
-    p.add_argument("-a", "--all", action="store_true")
-    p.add_argument("topics", nargs="*")
-    p.add_argument("-x", "--exclude-regex", action="append", default=[],
+    p.add_argument("--once", action="store_true", help="publish one message, then exit")
+    p.add_argument("--times", type=int, default=0, help="publish this number of messages, then exit (0: until Ctrl-C)")
+    p.add_argument("-r", "--rate", type=float, default=1.0, help="publishing rate, Hz")
+    p.add_argument("--wait-matching", type=float, default=2.0, help="wait this long for a subscriber, s")
+    bag = command(sub, "bag", help="record, info, play").add_subparsers(dest="verb", required=True)
+    p = command(bag, "record")
+    p.add_argument("-o", "--output", required=True, help="bag folder to create (must not exist)")
+    p.add_argument("-a", "--all", action="store_true", help="record every topic (but /rosout, /parameter_events)")
+    p.add_argument("topics", nargs="*", help="topics to record (or -a)")
+    p.add_argument("-x", "--exclude-regex", action="append", metavar="REGEX",
                    help="with -a: leave out topics matching this regular expression (repeatable), as ros2 bag record -x")
-    p.add_argument("-s", "--storage", choices=["mcap", "sqlite3"], default="mcap")
-    p = bag.add_parser("info")
-    p.add_argument("bag")
-    p = bag.add_parser("play")
-    p.add_argument("bag")
-    p.add_argument("-r", "--rate", type=float, default=1.0)
-    p.add_argument("-l", "--loop", action="store_true")
-    p.add_argument("--topics", nargs="*")
+    p.add_argument("-s", "--storage", choices=["mcap", "sqlite3"], default="mcap", help="storage plugin")
+    p = command(bag, "info")
+    p.add_argument("bag", help="bag folder")
+    p = command(bag, "play")
+    p.add_argument("bag", help="bag folder")
+    p.add_argument("-r", "--rate", type=float, default=1.0,
+                   help="playback speed, a number: times the recorded speed")
+    p.add_argument("-l", "--loop", action="store_true", help="start again at the end, until Ctrl-C")
+    p.add_argument("--topics", nargs="*", help="play only these topics (default: all)")
     clock = p.add_mutually_exclusive_group()
-    clock.add_argument("--clock", type=positive_float, nargs="?", const=40.0, default=0.0, metavar="HZ",
-                       help="publish /clock at HZ (40 if not given), the player's time (the bag's receive times "
-                            "at --rate), as ros2 bag play --clock; a bag with a recorded /clock (lockstep: "
-                            "simulation time) replays that one instead and publishes none of its own")
-    clock.add_argument("--clock-topics", nargs="+", default=[], metavar="TOPIC",
+    clock.add_argument("--clock", type=positive_float, nargs="?", const=40.0, default=None, metavar="HZ",
+                       help="publish /clock at HZ, Hz (40 if the option is given without a number), the "
+                            "player's time (the bag's receive times at --rate), as ros2 bag play --clock; a bag "
+                            "with a recorded /clock (lockstep: simulation time) replays that one instead and "
+                            "publishes none of its own (default: no /clock but a recorded one)")
+    clock.add_argument("--clock-topics", nargs="+", metavar="TOPIC",
                        help="publish /clock (the message's receive time) before each message of these topics")
     clock.add_argument("--clock-topics-all", action="store_true",
                        help="publish /clock (the message's receive time) before each replayed message")
-    p.add_argument("--wait-matching", type=float, default=2.0, help="wait for subscribers, s")
-    p = sub.add_parser("report", help="results table and plots of a recorded run")
-    p.add_argument("bag")
-    p.add_argument("--out", default="results/report")
+    p.add_argument("--wait-matching", type=float, default=2.0, help="wait this long for subscribers, s")
+    p = command(sub, "report", help="results table and plots of a recorded run")
+    p.add_argument("bag", help="bag folder")
+    p.add_argument("--out", default="results/report", help="output folder")
     p.add_argument("--signals", default=None, help="comma-separated signals to plot into signals.png "
-                   "(q, q_d, error, q_true, qd, effort, p_a, p_b, spool, length, velocity, volts)")
-    p.add_argument("--csv", default=None, help="export every signal to this CSV file")
-    p = sub.add_parser("experiment", help="the seeds' control experiments (metrics.json, table, plots)")
+                   "(q, q_d, error, q_true, qd, effort, p_a, p_b, spool, length, velocity, volts; default: none)")
+    p.add_argument("--csv", default=None, help="export every signal to this CSV file (default: none)")
+    p = command(sub, "experiment", help="the seeds' control experiments (metrics.json, table, plots)")
     p.add_argument("name", nargs="?", help="experiment (omit to list them)")
-    p.add_argument("--out", default=None, help="output folder (default results/<name>)")
+    p.add_argument("--out", default=None, help="output folder (default: results/<name>)")
     p.add_argument("--short", action="store_true", help="a shortened run (as CI does)")
     p.add_argument("--transport", choices=("inprocess", "dds"), default="inprocess",
-                   help="in-process controller classes (default), or the plant, trajectory, feedforward and "
+                   help="in-process controller classes, or the plant, trajectory, feedforward and "
                         "controller nodes as processes over DDS in lockstep (the same logs)")
-    p.add_argument("--only", default=None, help="glob over the run labels, e.g. 'platform3/T1/10/*'")
+    p.add_argument("--only", default=None, help="glob over the run labels, e.g. 'platform3/T1/10/*' (default: all)")
     p.add_argument("--mismatch", default=None,
                    help="how the machine differs from the controllers' model: a config/mismatch set (typical) "
-                        "or key=value,… (bulk_modulus=-30%%,friction=x2); default none")
+                        "or key=value,… (bulk_modulus=-30%%,friction=x2); default: none")
     p.add_argument("--sensors", default=None,
-                   help="the machine's sensor set: ideal (exact, the default) or one of the robot YAML's (rig)")
-    p.add_argument("--seed", type=int, default=0, help="the sensors' noise seed")
-    p = sub.add_parser("calibrate", help="identify k1/k2 on the machine (valve sweeps, loaded motions) and "
-                       "write a gains file for the controller node")
+                   help="the machine's sensor set: ideal (exact; the default) or one of the robot YAML's (rig)")
+    p.add_argument("--seed", type=int, default=0, help="the sensors' noise seed, a number")
+    p = command(sub, "calibrate", help="identify k1/k2 on the machine (valve sweeps, loaded motions) and "
+                "write a gains file for the controller node")
     p.add_argument("robot", help="config/robots name or YAML path (the nominal description)")
     p.add_argument("--controller", default="computed_force",
                    help="velocity, computed_force, velocity+mccpm or computed_force+mccpm (whose gains are written)")
-    p.add_argument("--mismatch", default=None, help="the machine: the robot with this mismatch (as hydro experiment)")
-    p.add_argument("--sensors", default=None, help="the machine's sensor set the velocities are measured through")
-    p.add_argument("--out", default=None, help="gains file to write (default results/calibration/<robot>_<controller>.yaml)")
-    p = sub.add_parser("view", help="web page of the machine in 3D and its signals (a bag, or live)")
+    p.add_argument("--mismatch", default=None,
+                   help="the machine: the robot with this mismatch (as hydro experiment; default: none)")
+    p.add_argument("--sensors", default=None,
+                   help="the machine's sensor set the velocities are measured through (default: ideal)")
+    p.add_argument("--out", default=None,
+                   help="gains file to write (default: results/calibration/<robot>_<controller>.yaml)")
+    p = command(sub, "view", help="web page of the machine in 3D and its signals (a bag, or live)")
     p.add_argument("bag", nargs="?", help="bag folder to replay (omit: live from the running nodes)")
-    p.add_argument("--robot", default="", help="config/robots name (default: found from the joint names)")
+    p.add_argument("--robot", default=None, help="config/robots name (default: found from the joint names)")
     p.add_argument("--host", default="127.0.0.1", help="address to serve on (0.0.0.0: every interface)")
-    p.add_argument("--port", type=int, default=8080, help="TCP port (0: any free one)")
-    p.add_argument("--window", type=float, default=5.0, help="seconds of history in the charts")
-    p.add_argument("--rate", type=float, default=30.0, help="page updates per second at most")
-    p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[],
+    p.add_argument("--port", type=int, default=8080, help="TCP port number (0: any free one)")
+    p.add_argument("--window", type=float, default=5.0, help="history shown in the charts, s")
+    p.add_argument("--rate", type=float, default=30.0, help="page updates at most, Hz")
+    p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER,
                    help="live: ROS arguments for the view node (remaps, e.g. -r __ns:=/arm1)")
     return parser
 

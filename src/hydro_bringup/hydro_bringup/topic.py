@@ -1,6 +1,7 @@
 """``hydro topic list | echo | hz | pub`` — ros2 topic's jobs on rclpy."""
 from __future__ import annotations
 
+import os
 import sys
 import time
 
@@ -68,10 +69,17 @@ def _field(data, path):
 
 
 def cmd_echo(args) -> int:
+    """Print the topic's messages as YAML. ``--timeout`` (s, from the start) bounds the wait for the
+    topic to appear and, with ``--once``, for its first message: none within it exits 1 with one line.
+    (ros2 topic echo's --timeout, jazzy and rolling, instead ends the echo that many seconds after the
+    topic's type was found, with exit code 0 and no word whether a message came, and it fails at once
+    on a topic not yet on the graph.)"""
+    deadline = time.monotonic() + args.timeout
     node = _node("hydro_topic_echo")
     name, type_str = wait_for_type(node, args.topic, args.timeout)
     if type_str is None:
-        print(f"error: topic {name} not found (is a publisher running in ROS_DOMAIN_ID?)", file=sys.stderr)
+        print(f"error: topic {name} not found within {args.timeout:g} s (is a publisher running in "
+              f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}?)", file=sys.stderr)
         node.destroy_node()
         rclpy.shutdown()
         return 1
@@ -88,14 +96,19 @@ def cmd_echo(args) -> int:
         done.append(1)
 
     node.create_subscription(cls, name, on_msg, 10)
+    code = 0
     try:
         while rclpy.ok() and not (args.once and done):
+            if args.once and time.monotonic() >= deadline:
+                print(f"error: no message on {name} [{type_str}] within {args.timeout:g} s", file=sys.stderr)
+                code = 1
+                break
             rclpy.spin_once(node, timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     node.destroy_node()
     rclpy.try_shutdown()
-    return 0
+    return code
 
 
 def cmd_hz(args) -> int:
