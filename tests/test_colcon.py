@@ -11,7 +11,7 @@ from conftest import PREFIX, REPO
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(600)]
 
 EXECUTABLES = {"hydro_common": [], "hydro_dynamics": [], "hydro_studies": ["hydro-study", "hydro-size"],
-               "hydro_sim": ["plant_node", "camera_node"], "hydro_bringup": ["hydro", "valve_signal_node"],
+               "hydro_sim": ["plant_node", "camera_node"], "hydro_bringup": ["hydro", "valve_signal_node", "state_publisher"],
                "hydro_control": ["feedforward_node"], "hydro_vision": []}
 
 

@@ -45,7 +45,8 @@ def test_robot_config_is_installed_and_found_through_the_index():
 
 def test_executables_are_where_ros2_run_looks():
     for pkg, exe in [("hydro_control", "feedforward_node"), ("hydro_studies", "hydro-study"),
-                     ("hydro_studies", "hydro-size"), ("hydro_sim", "plant_node"), ("hydro_bringup", "hydro")]:
+                     ("hydro_studies", "hydro-size"), ("hydro_sim", "plant_node"), ("hydro_bringup", "hydro"),
+                     ("hydro_bringup", "state_publisher")]:
         path = PREFIX / "lib" / pkg / exe
         assert path.is_file() and os.access(path, os.X_OK)
     out = subprocess.run([str(PREFIX / "lib" / "hydro_studies" / "hydro-study"), "--help"],

@@ -1,15 +1,21 @@
-"""src/hydro_bringup/launch/view.launch.py (robot_state_publisher on the ROS 2 route). `launch` and
-robot_state_publisher are not on PyPI, so the file is run against stand-ins of the launch API that
-only record what it asks for; nothing is started."""
+"""src/hydro_bringup/launch/view.launch.py (the TF route for rviz2 and Foxglove): hydro_bringup's
+state_publisher in robot_state_publisher's place, given the launch arguments as its parameters, and
+no import of a hydro module (a real `ros2 launch` has none on its path). `launch` is not on PyPI, so
+the file is run against stand-ins of the launch API that only record what it asks for; what the
+node does with those parameters is tests/test_state_publisher.py's."""
 import ast
+import re
 import sys
 import types
 from pathlib import Path
 
 import pytest
 
+from conftest import PREFIX
+
 REPO = Path(__file__).resolve().parents[1]
 VIEW = REPO / "src/hydro_bringup/launch/view.launch.py"
+NODE = REPO / "src/hydro_bringup/hydro_bringup/state_publisher_node.py"
 
 
 class _Recorded:
@@ -21,9 +27,6 @@ class _LaunchConfiguration:
     def __init__(self, name):
         self.name = name
 
-    def perform(self, context):
-        return context[self.name]
-
 
 @pytest.fixture
 def view(monkeypatch):
@@ -32,7 +35,6 @@ def view(monkeypatch):
             ("launch", "launch.actions", "launch.substitutions", "launch_ros", "launch_ros.actions")}
     fake["launch"].LaunchDescription = _Recorded
     fake["launch.actions"].DeclareLaunchArgument = _Recorded
-    fake["launch.actions"].OpaqueFunction = _Recorded
     fake["launch.substitutions"].LaunchConfiguration = _LaunchConfiguration
     fake["launch_ros.actions"].Node = _Recorded
     for name, module in fake.items():
@@ -42,26 +44,25 @@ def view(monkeypatch):
     return namespace
 
 
-def test_view_launch_parses():
-    ast.parse(VIEW.read_text())
+def test_view_launch_imports_only_launch():
+    tree = ast.parse(VIEW.read_text())
+    modules = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+    modules |= {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    assert {m.split(".")[0] for m in modules} == {"launch", "launch_ros"}
 
 
-@pytest.mark.parametrize("robot", ["hdhsm7", "ur5"])
-def test_view_launch_gives_robot_state_publisher_the_urdf(view, robot):
+def test_view_launch_starts_the_state_publisher_with_its_arguments(view):
     description = view["generate_launch_description"]()
     actions = description.args[0]
-    defaults = {a.args[0]: a.kwargs["default_value"] for a in actions if "default_value" in a.kwargs}
-    assert defaults == {"robot": "hdhsm7", "use_sim_time": "false"}
-    opaque = [a for a in actions if "function" in a.kwargs]
-    assert len(opaque) == 1
-    (node,) = opaque[0].kwargs["function"]({"robot": robot, "use_sim_time": "true"})
-    assert node.kwargs["package"] == node.kwargs["executable"] == "robot_state_publisher"
-    params = node.kwargs["parameters"][0]
-    assert params["robot_description"] == (REPO / "config/robots" / f"{robot}.urdf").read_text()
-    assert params["use_sim_time"] is True
-
-
-def test_view_launch_refuses_a_robot_without_urdf(view):
-    with pytest.raises(RuntimeError, match="no URDF"):
-        view["generate_launch_description"]().args[0][-1].kwargs["function"]({"robot": "platform3",
-                                                                              "use_sim_time": "false"})
+    arguments = [a for a in actions if "default_value" in a.kwargs]
+    assert {a.args[0]: a.kwargs["default_value"] for a in arguments} == {
+        "robot": "hdhsm7", "use_sim_time": "false", "frame_prefix": ""}
+    assert all(a.kwargs.get("description") for a in arguments)
+    (node,) = [a for a in actions if "executable" in a.kwargs]
+    assert (node.kwargs["package"], node.kwargs["executable"]) == ("hydro_bringup", "state_publisher")
+    assert (PREFIX / "lib" / "hydro_bringup" / "state_publisher").is_file()     # where ros2 run / launch look
+    (params,) = node.kwargs["parameters"]
+    # every argument reaches the parameter of its name, and the node declares each of them
+    assert {k: v.name for k, v in params.items()} == {a.args[0]: a.args[0] for a in arguments}
+    declared = set(re.findall(r'declare\(self, "(\w+)"', NODE.read_text())) | {"use_sim_time"}
+    assert set(params) <= declared

@@ -12,6 +12,7 @@ ament_python_package(
     launch=True,
     scripts={
         "hydro": "hydro_bringup.cli:main",
+        "state_publisher": "hydro_bringup.state_publisher_node:main",
         "valve_signal_node": "hydro_bringup.valve_signal_node:main",
         "view_node": "hydro_bringup.view_node:main",
     },
