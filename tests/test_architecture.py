@@ -38,7 +38,7 @@ ROS_RUNTIME = {"rclpy", "launch", "launch_ros"}
 ROS_MODULES = {"hydro_common/node.py", "hydro_common/health.py", "hydro_common/parameters.py", "hydro_common/polling.py",
                "hydro_common/images.py", "hydro_bringup/bag.py", "hydro_bringup/topic.py",
                "hydro_bringup/launcher.py", "hydro_bringup/transport.py", "hydro_bringup/pbvs_transport.py", "hydro_bringup/param.py",
-               "hydro_control/follow_joint_trajectory.py"}
+               "hydro_control/follow_joint_trajectory.py", "hydro_control/manager_services.py"}
 
 
 def modules(package):
@@ -85,7 +85,8 @@ EXTERNAL = {"numpy": "python3-numpy", "yaml": "python3-yaml", "scipy": "python3-
             "matplotlib": "python3-matplotlib", "pinocchio": "pinocchio", "rclpy": "rclpy",
             "std_msgs": "std_msgs", "sensor_msgs": "sensor_msgs", "rosgraph_msgs": "rosgraph_msgs",
             "trajectory_msgs": "trajectory_msgs", "rcl_interfaces": "rcl_interfaces",
-            "control_msgs": "control_msgs", "builtin_interfaces": "builtin_interfaces",
+            "control_msgs": "control_msgs", "controller_manager_msgs": "controller_manager_msgs",
+            "builtin_interfaces": "builtin_interfaces",
             "ament_index_python": "ament_index_python", "launch": "launch", "launch_ros": "launch_ros",
             "diagnostic_msgs": "diagnostic_msgs", "pydantic": "python3-pydantic",
             "pydantic_core": "python3-pydantic", "cv2": "python3-opencv",

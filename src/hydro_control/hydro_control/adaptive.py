@@ -176,6 +176,14 @@ class AdaptiveComputedForce(ComputedForceControl):
         self._E = np.zeros(self.n)
         self._b = np.zeros(self.n)
 
+    def start(self, measurement, last_command, reference=None, feedforward=None, previous=None) -> None:
+        """At a controller switch: θ̂ taken over from an adaptive ``previous`` (clipped to this box),
+        else the initial θ̂ (coulomb0, …): friction estimates are learnt over a run, not measured."""
+        super().start(measurement, last_command, reference, feedforward, previous)
+        if isinstance(previous, AdaptiveComputedForce) and previous.n == self.n:
+            lo, hi = self._bounds()
+            self.theta = np.clip(previous.theta, lo, hi)
+
     def friction_estimate(self, v) -> np.ndarray:
         """Y(v)·θ̂ per cylinder (N)."""
         Y = friction_regressor(v, self._per("v_tanh"), self._per("v_stribeck"))

@@ -277,6 +277,15 @@ class BacksteppingController(Controller):
         self.z1 = self.z2 = np.zeros(self.n)
         self.z3 = np.zeros(self.n)
 
+    def start(self, measurement, last_command, reference=None, feedforward=None, previous=None) -> None:
+        """At a controller switch: θ̂ = [m̂_p, d̂] taken over from a backstepping ``previous`` on the
+        same joints (clipped to this box), else payload_initial and d̂ = 0. The rest of the law is a
+        function of the step's measurement and reference: with the same θ̂ the first command is the
+        one a backstepping controller that had run all along gives."""
+        super().start(measurement, last_command, reference, feedforward, previous)
+        if isinstance(previous, BacksteppingController) and previous.theta.shape == self.theta.shape:
+            self.theta = np.clip(previous.theta, self.theta_lo, self.theta_hi)
+
     # -- the mechanical step (eq. 3) ------------------------------------------------------------
     def _payload_regressor(self, q, qd, qr_d, qr_dd):
         m, d = self.pin_model, self.pin_data

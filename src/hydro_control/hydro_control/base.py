@@ -190,11 +190,41 @@ class Controller:
     def control(self, measurement: Measurement, reference=None, feedforward=None) -> np.ndarray:
         """One control step as the node and the runner take it: the velocities the machine does not
         measure (NaN) estimated from the positions (hydro_control.estimation), then :meth:`update`."""
+        return self.update(self.estimate(measurement), reference, feedforward)
+
+    def estimate(self, measurement: Measurement) -> Measurement:
+        """The measurement with the velocities the machine does not measure (NaN) estimated — one
+        sample of the velocity estimator (call it once per control step)."""
         est = self.__dict__.get("_estimator")
         if est is None:
             est = self._estimator = VelocityEstimator(self.dt, self.velocity_filter or DEFAULT_TIME_CONSTANT)
-        return self.update(est(measurement), reference, feedforward)
+        return est(measurement)
 
     def reset_estimator(self) -> None:
         if "_estimator" in self.__dict__:
             self._estimator.reset()
+
+    def take_estimator(self, previous: "Controller | None") -> None:
+        """Continue the velocity estimates of ``previous`` (the law that commanded the valves until
+        now): its last positions and estimates become this estimator's state (this law's own T_f
+        from here on), so a switch does not restart the estimates at zero. None: start afresh."""
+        self.reset_estimator()
+        theirs = None if previous is None else previous.__dict__.get("_estimator")
+        if theirs is not None:
+            if "_estimator" not in self.__dict__:
+                self._estimator = VelocityEstimator(self.dt, self.velocity_filter or DEFAULT_TIME_CONSTANT)
+            self._estimator.continue_from(theirs)
+
+    def start(self, measurement: Measurement, last_command, reference=None, feedforward=None,
+              previous: "Controller | None" = None) -> None:
+        """Take over the valves at a run-time switch (hydro_control.controller_manager), bumplessly
+        where the law allows: called once, with the measurement of the first step this law commands
+        (velocities already estimated), the last valve command sent (volts; zeros after neutral),
+        that step's reference and feedforward, and the law that commanded before (None after
+        neutral valves); :meth:`update` of the same step follows. The default forgets all state
+        (:meth:`reset`): a law whose command is a function of the step's measurement, reference and
+        feedforward alone then gives exactly what it would give had it run all along. Laws with
+        state override it (docs/DESIGN.md "Switching controllers"): initialise integrators and
+        filters from the measurement and ``last_command``, take over what ``previous`` learnt when
+        it is the same law."""
+        self.reset()

@@ -35,6 +35,11 @@ class FilteredDifferentiator:
         self.last = None
         self.value = None
 
+    def continue_from(self, other: "FilteredDifferentiator") -> None:
+        """Take ``other``'s state (last sample and estimate) as this one's, keeping this T_f."""
+        self.last = None if other.last is None else other.last.copy()
+        self.value = None if other.value is None else other.value.copy()
+
     def __call__(self, x) -> np.ndarray:
         x = np.asarray(x, dtype=float)
         if self.last is None:
@@ -56,6 +61,11 @@ class VelocityEstimator:
     def reset(self):
         self.joints.reset()
         self.actuators.reset()
+
+    def continue_from(self, other: "VelocityEstimator") -> None:
+        """Go on from ``other``'s estimates (a controller switch: hydro_control.base.Controller.take_estimator)."""
+        self.joints.continue_from(other.joints)
+        self.actuators.continue_from(other.actuators)
 
     def __call__(self, m):
         changes = {}

@@ -57,6 +57,14 @@ class MCCPM:
         self.last_contour = np.zeros(self.n)
         self._v_int = np.zeros(self.n)
 
+    def start(self, measurement, last_command, reference=None, feedforward=None, previous=None) -> None:
+        """At a controller switch: ∫E_r taken over from an MCCPM ``previous`` (the same legs), else 0
+        — the integral of a law that had run all along is not in one measurement; its term differs
+        from it by at most k1·v_int_max per cylinder (the anti-windup clamp)."""
+        super().start(measurement, last_command, reference, feedforward, previous)
+        if isinstance(previous, MCCPM) and previous.n == self.n:
+            self.integral = previous.integral.copy()
+
     def velocity_command(self, m: Measurement, l_d, ld_d) -> np.ndarray:
         v_a = super().velocity_command(m, l_d, ld_d)
         g = self.gains

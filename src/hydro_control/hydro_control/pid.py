@@ -128,6 +128,27 @@ class PIDController(Controller):
         self.last_unsaturated = np.zeros(n)
         self._hold = None                     # position held when no reference is given
         self._pending_switch = None
+        self._take_over = False               # start(): the next update's output is last_output
+
+    def start(self, measurement: Measurement, last_command, reference=None, feedforward=None, previous=None) -> None:
+        """Bumpless take-over at a controller switch, as the mode switch: the first output equals
+        ``last_command`` through the transfer term B (decaying over ``transfer_time``); I is the
+        valve bias ``previous`` learnt if it is a PID (volts, the same in either mode), else 0; each
+        mode's derivative filter starts at its steady state for the measured actuator rate (the
+        position mode's; the force rate is not measured: 0), so D does not kick."""
+        self.reset()
+        if isinstance(previous, PIDController) and previous.n == self.n:
+            self.integral = previous.integral.copy()
+        rate = {"position": POSITION_SCALE * np.nan_to_num(np.asarray(measurement.velocity, dtype=float)),
+                "force": np.zeros(self.n)}
+        for mode in MODES:
+            kd = self._mode_gains[mode][2]
+            if mode == self.mode or kd.any():
+                y = self.measured_position(measurement) if mode == "position" else self.measured_force(measurement)
+                self._last_y[mode] = y - rate[mode] * self.dt
+                self.d_term[mode] = -kd * rate[mode]
+        self.last_output = self.saturate(last_command)
+        self._take_over = True
 
     # -- the two measurements ------------------------------------------------------------------
     def measured_position(self, m: Measurement) -> np.ndarray:
@@ -222,8 +243,9 @@ class PIDController(Controller):
         mode = self.mode
         kp, ki, _ = self.mode_gains(mode)
         e = self._error(mode, m, y_pos, y_force, reference, feedforward)
-        if switched:        # bumpless: the new mode's first output is the last output
+        if switched or self._take_over:     # bumpless: the new mode's (law's) first output is the last output
             self.transfer = self.last_output - (kp * e + self.integral + d[mode])
+            self._take_over = False
         elif self.transfer.any():
             tb = float(self.gains["transfer_time"])
             self.transfer = self.transfer * (math.exp(-self.dt / tb) if tb > 0 else 0.0)
