@@ -226,6 +226,10 @@ class ControllerManager:
         self._take_over = False
         self.last_command = np.zeros(self.n)
 
+    def needed_inputs(self) -> set:
+        """The topics the loaded controllers read (what the node subscribes)."""
+        return set().union(*(inputs_of(CONTROLLERS[e.type]) for e in self.loaded.values()))
+
     @property
     def reference_rows(self) -> int:
         """The reference rows the active law needs (3 with none)."""

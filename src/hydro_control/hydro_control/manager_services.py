@@ -76,6 +76,15 @@ class ManagerServices:
         return callback
 
     # -- the requests ----------------------------------------------------------------------------
+    def setup(self, gains_file: str, listed: str):
+        """At the node's configure: the start controller loaded with ``gains_file``, configured and
+        active, then the ``controllers`` entries loaded and configured (inactive); → the start law."""
+        self.manager.load(self.start, self.start, gains_file)
+        law = self.manager.configure(self.start)
+        self.manager.switch([self.start], [], 2)
+        self.preload(listed)
+        return law
+
     def preload(self, text: str) -> None:
         """Load and configure the entries of the ``controllers`` parameter (raise naming the bad one)."""
         for name in names_of(text):
@@ -119,7 +128,10 @@ class ManagerServices:
     def _switch(self, request):
         ok, message = self.manager.switch(list(request.activate_controllers), list(request.deactivate_controllers),
                                           request.strictness)
-        (self.log.info if ok else self.log.warning)(f"switch_controller: {message}")
+        if ok:                    # one severity per call site (rclpy's loggers refuse a change)
+            self.log.info(f"switch_controller: {message}")
+        else:
+            self.log.warning(f"switch_controller: {message}")
         return ok, message
 
     def unload(self, name: str) -> bool:
