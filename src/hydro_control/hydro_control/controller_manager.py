@@ -76,6 +76,7 @@ class ControllerManager:
         self.last_command = np.zeros(self.n)
         self._law = None                 # the law that computed the last command (None: neutral)
         self._take_over = False          # a switch activated a law: start() at the next compute
+        self.took_over = False           # the last compute was an incoming law's first command
 
     # -- load / configure / unload ---------------------------------------------------------------
     def load(self, name: str, type: str | None = None, gains_file: str = "") -> Loaded:
@@ -198,12 +199,13 @@ class ControllerManager:
     def compute(self, measurement, reference=None, feedforward=None) -> np.ndarray:
         """The valve command of this control step: the active law's (neutral with none). At the first
         step after a switch the incoming law takes over bumplessly (module docstring)."""
-        entry = self.active
+        entry, self.took_over = self.active, False
         if entry is None:
             volts, self._law = np.zeros(self.n), None
         else:
             law = entry.controller
             if self._take_over and law is not self._law:
+                self.took_over = True
                 law.take_estimator(self._law)
                 m = law.estimate(measurement)
                 law.start(m, self.last_command.copy(), reference, feedforward, previous=self._law)
