@@ -3,6 +3,8 @@ controller_node's gains (file validated at start, ROS parameters at run time), i
 stale-input neutral, and trajectory_node's JointTrajectory interface (the published reference is
 the JTC interpolation; malformed trajectories are rejected with the reason)."""
 
+import re
+
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Duration
@@ -259,6 +261,7 @@ def test_trajectory_node_answers_each_state_with_the_next_reference_and_fills_wh
     from rclpy.parameter import Parameter
     node, _ = ros
     traj = TrajectoryNode(context=node.context, parameter_overrides=[Parameter("robot", value="pbvs_arm5")])
+    assert traj.start()
     sent = []
     traj.host.publish = lambda emit: sent.append(emit.step)
     state = lambda k: array_message(HYDRAULICS, np.zeros((5, 5)), stamp=(k, k * 1e-3))   # noqa: E731
@@ -284,6 +287,7 @@ def test_lockstep_controller_answers_a_repeated_state_with_the_same_command(ros)
     node, _ = ros
     ctrl = ControllerNode(context=node.context, parameter_overrides=[
         Parameter("robot", value="pbvs_arm5"), Parameter("controller", value="pid_position")])
+    assert ctrl.start()
     sent = []
 
     class Probe:
@@ -331,6 +335,7 @@ def test_trajectory_node_holds_the_last_reachable_pose_when_its_source_leaves_th
     rate = 100.0
     traj = TrajectoryNode(context=node.context, parameter_overrides=[
         Parameter("robot", value="platform3"), Parameter("trajectory", value="T2"), Parameter("rate", value=rate)])
+    assert traj.start()
     sent = {}
 
     class Probe:
@@ -359,17 +364,19 @@ def test_trajectory_node_holds_the_last_reachable_pose_when_its_source_leaves_th
     msg = JointTrajectory(joint_names=list(plant.joint_names), points=[
         JointTrajectoryPoint(positions=[0.6, 0.0, 0.0], velocities=[0.0] * 3,
                              time_from_start=Duration(sec=2, nanosec=0))])
-    traj._on_joint_trajectory(msg)
+    traj.action.on_joint_trajectory(msg)
     assert traj.source.held_at is None
     for k in range(k0, k0 + 201):
         traj.publish(k)
     assert sent[k0 + 200][0] == pytest.approx([0.6, 0.0, 0.0], abs=1e-9)
     assert sent[k0 + 100][0][0] < sent[k0][0][0]
     traj.destroy_node()
-    with pytest.raises(ValueError, match=r"trajectory step starts outside platform3's limits: pose .* needs leg"):
-        TrajectoryNode(context=node.context, parameter_overrides=[
-            Parameter("robot", value="platform3"), Parameter("trajectory", value="step"),
-            Parameter("target", value=[0.95, 0.0, 0.0])])
+    refused = TrajectoryNode(context=node.context, parameter_overrides=[
+        Parameter("robot", value="platform3"), Parameter("trajectory", value="step"),
+        Parameter("target", value=[0.95, 0.0, 0.0])])
+    assert not refused.start()               # configure fails: the node stays unconfigured
+    assert re.search(r"trajectory step starts outside platform3's limits: pose .* needs leg", refused.last_error)
+    refused.destroy_node()
 
 
 @pytest.mark.dds

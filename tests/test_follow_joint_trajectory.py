@@ -235,6 +235,7 @@ def test_a_path_violation_aborts_and_holds_the_measured_position_and_a_topic_tra
     node, _ = ros
     traj = TrajectoryNode(context=node.context, parameter_overrides=[
         Parameter("robot", value=ROBOT), Parameter("initial_positions", value=START)])
+    assert traj.start()
     server = traj.action
     traj.out.last_step = 99                              # the node has published the reference of step 99
     target = list(np.add(START, [0.1, 0.0, 0.0, 0.0, 0.0]))
@@ -261,7 +262,7 @@ def test_a_path_violation_aborts_and_holds_the_measured_position_and_a_topic_tra
     # a joint_trajectory message accepted while a goal runs replaces its trajectory: the goal ends
     second = Handle(make_goal(NAMES, [(1.0, target)]), 2)
     server._on_goal(second)
-    traj._on_joint_trajectory(make_goal(NAMES, [(2.0, START)]).trajectory)
+    traj.action.on_joint_trajectory(make_goal(NAMES, [(2.0, START)]).trajectory)
     server._on_joint_states(joint_state(301, late, np.zeros(5)))
     result = server._finish(second)
     assert second.calls == ["execute", "abort"] and result.error_code == Result.INVALID_GOAL

@@ -64,6 +64,7 @@ def test_a_dumped_controller_loads_into_a_fresh_node_and_computes_the_same_comma
                                                                   {**COMMON, **TUNED}.items()])
     b = ControllerNode(context=node.context, cli_args=["--ros-args", "--params-file", str(path)])
     default = ControllerNode(context=node.context, parameter_overrides=[Parameter(k, value=v) for k, v in COMMON.items()])
+    assert a.start() and b.start() and default.start()
     assert b.controller.gains["position_kp"] == 0.7
     ca, cb, cd = commands([a, b, default])
     assert len(ca) == 300 and np.array_equal(ca, cb)                 # bit for bit

@@ -96,7 +96,9 @@ def use_dds_profile(name: str = "fastdds.xml") -> None:
 
 
 def run_node(factory, name: str, args=None, spin=None) -> int:
-    """Build ``factory()`` and spin it (``spin(node)``, default :func:`spin_node`); return the exit code."""
+    """Build ``factory()`` and spin it (``spin(node)``, default :func:`spin_node`); return the exit code.
+    A managed node (:class:`hydro_common.lifecycle.ManagedNode`) with ``autostart`` is configured and
+    activated first; a failed configure is exit 2."""
     try:
         rclpy.init(args=args)
     except Exception as exc:       # rcl rejects the command line (e.g. an unreadable --params-file)
@@ -111,6 +113,8 @@ def run_node(factory, name: str, args=None, spin=None) -> int:
         return 2
     code = 0
     try:
+        if getattr(node, "autostart", False) and not node.start():   # a managed node: configure + activate
+            return 2                       # its reason is logged (cannot start: …)
         code = (spin or spin_node)(node) or 0
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass

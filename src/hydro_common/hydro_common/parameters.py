@@ -19,7 +19,8 @@ def declare(node, name: str, default, description: str = "", *, read_only: bool 
     way (refused with the reason, the old value stays) and then applied by ``on_set``."""
     descriptor = ParameterDescriptor(description=description, read_only=read_only and on_set is None,
                                      dynamic_typing=True)
-    value = node.declare_parameter(name, default, descriptor).value
+    value = (node.get_parameter(name) if node.has_parameter(name)      # a managed node configured again
+             else node.declare_parameter(name, default, descriptor)).value
     if on_set is not None:
         node.add_on_set_parameters_callback(lambda params: _apply(params, name, check, on_set))
     if check is None:
@@ -50,8 +51,9 @@ def settable(node, prefix: str, values: dict, apply, describe: str = "gain") -> 
     given = {}
     for key, value in values.items():
         default = [float(v) for v in np.ravel(value)] if np.ndim(value) else float(value)
-        actual = node.declare_parameter(f"{prefix}.{key}", default, ParameterDescriptor(
-            dynamic_typing=True, description=f"{describe} {key}")).value
+        name = f"{prefix}.{key}"
+        actual = (node.get_parameter(name) if node.has_parameter(name) else node.declare_parameter(
+            name, default, ParameterDescriptor(dynamic_typing=True, description=f"{describe} {key}"))).value
         if actual != default:
             given[key] = actual
     if given:

@@ -20,7 +20,7 @@ from std_msgs.msg import Float64MultiArray
 from .health import Health
 from .layout import REFERENCE
 from .node import array_message, output_qos, time_stamp
-from .steps import Port, StepCore, StepError, stamp_step, step_of  # noqa: F401  (stamp_step: for the nodes)
+from .steps import Emit, Port, StepCore, StepError, stamp_step, step_of  # noqa: F401  (stamp_step: for the nodes)
 
 
 def raw_stamp_step(raw: bytes, rate: float) -> tuple[int, float]:
@@ -68,6 +68,7 @@ class StepHost:
         self.core: StepCore | None = None
         self.publish = None                      # publish(emit): set by start
         self.callbacks: dict = {}                # topic → the subscription's callback
+        self.active = True                       # a managed node's host is active only while the node is
         self.health.add_values(lambda: dict(self.core.counts) if self.core is not None else {})
 
     def clock(self, msg_type, topic: str, read, raw: bool = False, **options) -> "StepHost":
@@ -86,7 +87,27 @@ class StepHost:
 
     def feed(self, name: str, step: int, t: float, value) -> None:
         """The input of a :meth:`virtual` port; its outputs are published at once."""
-        self._send(self.core.offer(name, step, t, value, now=time.monotonic()))
+        if self.active:
+            self._send(self.core.offer(name, step, t, value, now=time.monotonic()))
+
+    @property
+    def neutral(self):
+        """The core's neutral output (the controller's zero valve command), or None."""
+        return None if self.core is None else self.core.neutral
+
+    def activate(self) -> None:
+        """Go on with a fresh protocol state (nothing of before the pause is held or re-sent) and
+        the core's ``on_stale`` hook run (the controller's law and estimator reset), as after stale
+        inputs."""
+        if self.core is not None:
+            self.core.restart()
+            if self.core.on_stale is not None:
+                self.core.on_stale()
+        self.active = True
+
+    def deactivate(self) -> None:
+        """Compute nothing; with a ``neutral`` output, answer every state (clock) with it."""
+        self.active = False
 
     def start(self, publish, qos=None, **options) -> StepCore:
         """Build the core (``options``: StepCore's compute, start, mode, lead, decimation, …) and
@@ -102,15 +123,20 @@ class StepHost:
             self.callbacks[port.name] = self._callback(port.name, read)
             self.node.create_subscription(msg_type, port.name, self.callbacks[port.name], qos, raw=raw)
         if any(spec[0].timeout for spec in self._specs):
-            self.node.create_timer(0.05, lambda: self._send(self.core.expire(time.monotonic())))
+            self.node.create_timer(0.05, lambda: self.active and self._send(self.core.expire(time.monotonic())))
         return self.core
 
     def _callback(self, name: str, read):
+        clock = self._specs[0][0].name
         def on_message(msg):
             try:
                 step, t, value = read(msg)                  # its reason: LayoutError, StepError, …
             except ValueError as exc:
                 self.health.count(f"{name} rejected", str(exc))
+                return
+            if not self.active:
+                if name == clock and self.core.neutral is not None:     # inactive: valves to neutral
+                    self._send([Emit(step + self.core.lead, t, self.core.neutral)])
                 return
             try:
                 emits = self.core.offer(name, step, t, value, now=time.monotonic())

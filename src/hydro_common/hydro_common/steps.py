@@ -140,7 +140,12 @@ class StepCore:
         if len(set(names)) != len(names):
             raise StepError(f"port names must differ: {names}")
         self._by_name = {p.name: p for p in (self.clock, *self.ports)}
-        self._inputs: dict[str, dict[int, _Slot]] = {name: {} for name in names}
+        self.restart()
+
+    def restart(self) -> None:
+        """Forget every input and output, as a new core would (a managed node activated again);
+        the counts stay."""
+        self._inputs: dict[str, dict[int, _Slot]] = {name: {} for name in self._by_name}
         # how far past the newest state a step may be computed: a port needed only every N steps
         # leaves N − 1 steps that need nothing the plant has not sent yet
         self._ahead = 0 if self.clock.every == 1 else self.clock.every - 1

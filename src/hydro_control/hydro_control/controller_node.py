@@ -14,6 +14,11 @@ the gain the law uses, ``ros2 param set`` applies a valid value at once and refu
 the reason (the old value stays); the file is ``gains_file`` (not ``gains``, which would collide
 with the nested ``gains.<name>`` in ``ros2 param dump``).
 
+A managed node (hydro_common.lifecycle): configure loads the model and calibrates, activate starts
+commanding (the law and its estimator start afresh), deactivate answers every plant state with
+neutral valves (the loop goes on, the machine holds), ``autostart`` (default true) does
+configure + activate at start.
+
 The step protocol is the step host's (hydro_common.steps, docs/topics.md): lockstep, the command of
 step k is computed once, only from the state of step k (hydraulics/state stamped k, joint_states of
 time t_k), the reference stamped k and the feedforward stamped k, in whatever order they arrive;
@@ -25,12 +30,12 @@ from __future__ import annotations
 import sys
 
 import numpy as np
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from hydro_common.checks import as_float, as_int, one_of
 from hydro_common.layout import FEEDFORWARD, HYDRAULICS, REFERENCE, VALVE_COMMAND, LayoutError
+from hydro_common.lifecycle import ManagedNode
 from hydro_common.node import array_message, output_qos, run_node
 from hydro_common.parameters import declare, settable
 from hydro_common.step_node import StepHost, read_joints
@@ -40,9 +45,10 @@ from .base import Measurement
 from .registry import CONTROLLERS, make_controller
 
 
-class ControllerNode(Node):
-    def __init__(self, **kwargs):
-        super().__init__("controller", **kwargs)
+class ControllerNode(ManagedNode):
+    NAME = "controller"
+
+    def configure(self):
         robot = declare(self, "robot", "hdhsm7", "config/robots name or YAML path (start only)")
         name = declare(self, "controller", "pid_position", "hydro_control.registry name (start only)",
                        check=one_of(*CONTROLLERS))

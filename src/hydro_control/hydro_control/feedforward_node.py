@@ -5,23 +5,25 @@ Subscribes ``reference`` (stamped Float64MultiArray, rows q_d, q̇_d, q̈_d[, q�
 combines the feedforward of the step it computes (docs/topics.md). Parameters: ``robot``, ``reference_topic``,
 ``feedforward_topic``, ``method`` (nerm | lagrange). Malformed references are rejected with a
 logged reason and nothing is published for them; so is a reference whose result is not finite
-(e.g. q̇ = 1e200 overflows the inverse dynamics). Rejections are counted on ``/diagnostics``.
+(e.g. q̇ = 1e200 overflows the inverse dynamics). Rejections are counted on ``/diagnostics``. A managed node (hydro_common.lifecycle): configure
+loads the model, only an active node answers references.
 """
 from __future__ import annotations
 
 import sys
 
-from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
 from hydro_common.layout import FEEDFORWARD, REFERENCE, LayoutError
+from hydro_common.lifecycle import ManagedNode
 from hydro_common.node import Health, array_message, declare, one_of, output_qos, run_node
 from hydro_dynamics.feedforward import load_feedforward
 
 
-class FeedforwardNode(Node):
-    def __init__(self, **kwargs):
-        super().__init__("feedforward", **kwargs)
+class FeedforwardNode(ManagedNode):
+    NAME = "feedforward"
+
+    def configure(self):
         robot_name = declare(self, "robot", "hdhsm7", "config/robots name or YAML path (start only)")
         method = declare(self, "method", "nerm", "nerm | lagrange (start only)", check=one_of("nerm", "lagrange"))
         ref_topic = declare(self, "reference_topic", "reference", "input topic (start only)")
@@ -37,6 +39,8 @@ class FeedforwardNode(Node):
                                f"{ref_topic} -> {ff_topic}")
 
     def _on_reference(self, msg: Float64MultiArray):
+        if not self.active:
+            return
         try:
             stamp, reference = REFERENCE.read(msg, self.nq)
             result = self.feedforward.compute(reference)

@@ -124,10 +124,39 @@ class FollowJointTrajectoryServer:
                                  QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE), raw=True)
         action = declare(node, "action_name", "follow_joint_trajectory", "the action's name (start only)")
         self.server = ActionServer(node, FollowJointTrajectory, action,
-                                   execute_callback=self._finish, goal_callback=lambda _goal: GoalResponse.ACCEPT,
+                                   execute_callback=self._finish, goal_callback=self._on_request,
                                    handle_accepted_callback=self._on_goal, cancel_callback=self._on_cancel)
 
+        node.create_subscription(JointTrajectory, "joint_trajectory", self.on_joint_trajectory,
+                                 QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+
+    def on_joint_trajectory(self, msg) -> None:
+        """A ``joint_trajectory`` message (JTC's topic interface): accepted from the next step the
+        node publishes, or rejected with the reason (an inactive node rejects every one)."""
+        step = self.out.last_step + 1      # the first step it can change: the controller holds the last one
+        try:
+            if not getattr(self.node, "active", True):
+                raise TrajectoryError("the node is not active")
+            spline = self.source.accept(msg, step)
+        except TrajectoryError as exc:
+            return self.node.health.count("joint_trajectory rejected", str(exc), always=True)
+        self.log.info(f"joint_trajectory accepted: {len(msg.points)} points for {list(msg.joint_names)}, "
+                      f"from step {step} (t = {step * self.dt:.6g} s) to t = {spline.end:.6g} s")
+
+    def stop(self, reason: str) -> None:
+        """The node is deactivated: the goal in progress is aborted, holding the measured position."""
+        if self.goal is not None:
+            q = self._hold()
+            self._end(self.goal.handle, Outcome("aborted", INVALID_GOAL, f"{reason}: holding position {q}"))
+
     # -- goals -----------------------------------------------------------------------------------
+    def _on_request(self, _goal):
+        """JTC's rule: goals only while the controller runs (an active node)."""
+        if getattr(self.node, "active", True):
+            return GoalResponse.ACCEPT
+        self.log.warning("follow_joint_trajectory goal rejected: the node is not active")
+        return GoalResponse.REJECT
+
     def _on_goal(self, handle):
         request, step = handle.request, self.out.last_step + 1   # the first step it can change
         now = step * self.dt

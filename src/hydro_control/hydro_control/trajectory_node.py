@@ -29,6 +29,12 @@ drives) and ``controller_state`` (control_msgs/JointTrajectoryControllerState):
 ``joint_trajectory`` message is, checked against the goal's tolerances on the measured
 ``joint_states``, preempted, canceled (hold), its parameters ``constraints.*``.
 
+A managed node (hydro_common.lifecycle): configure loads the model and the source, activate
+starts answering the plant's states (from the state it next receives, as a node started then
+would), deactivate stops publishing references (a lockstep controller then waits for its
+reference: the plant steps with neutral valves after its lockstep_timeout) and refuses new
+trajectories and goals.
+
 Limits: a source that starts outside the robot's limits (joint limits, platform3's leg range) is
 refused at start (exit 2); one that leaves them later (the built-in trajectories run for ever:
 T2 leaves platform3's workspace at about 25 s) is held at its last reachable pose, at rest, logged
@@ -38,27 +44,26 @@ from __future__ import annotations
 
 import sys
 
-from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
-from trajectory_msgs.msg import JointTrajectory
 
 from hydro_common.checks import as_float, as_floats, one_of
 from hydro_common.layout import HYDRAULICS
+from hydro_common.lifecycle import ManagedNode
 from hydro_common.node import run_node
 from hydro_common.parameters import declare
 from hydro_common.step_node import ReferenceOutput, StepHost
 from hydro_sim.model import load_model
 
 from .follow_joint_trajectory import FollowJointTrajectoryServer
-from .joint_trajectory import TrajectoryError, plant_limits
+from .joint_trajectory import plant_limits
 from .reference_source import ReferenceSource
 from .trajectories import TRAJECTORIES, make_reference
 
 
-class TrajectoryNode(Node):
-    def __init__(self, **kwargs):
-        super().__init__("trajectory", **kwargs)
+class TrajectoryNode(ManagedNode):
+    NAME = "trajectory"
+
+    def configure(self):
         robot = declare(self, "robot", "hdhsm7", "config/robots name or YAML path (start only)")
         name = declare(self, "trajectory", "hold", "reference source (start only)", check=one_of(*TRAJECTORIES))
         amplitude = declare(self, "amplitude", [0.05], "sine amplitude, 1 or one per joint",
@@ -77,9 +82,7 @@ class TrajectoryNode(Node):
         self.source.check_start(robot, name)
         self.host = StepHost(self)
         self.out = ReferenceOutput(self.health, model.joint_names, self.dt)
-        self.action = FollowJointTrajectoryServer(self, self.source, self.out, self.dt)   # + controller_state
-        self.create_subscription(JointTrajectory, "joint_trajectory", self._on_joint_trajectory,
-                                 QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        self.action = FollowJointTrajectoryServer(self, self.source, self.out, self.dt)   # + joint_trajectory, controller_state
         self.host.clock(Float64MultiArray, "hydraulics/state", lambda m: (*HYDRAULICS.read(m).stamp, None))
         self.core = self.host.start(self.out.publish, compute=lambda step, t, _: self.rows(step + 1),
                                     start=self._start, mode=self.mode, lead=1, dt=self.dt)
@@ -91,20 +94,14 @@ class TrajectoryNode(Node):
             self.get_logger().info(f"following the plant from step {step} (t = {step * self.dt:.6g} s)")
         return [self.rows(step)]
 
+    def deactivated(self):
+        self.action.stop("the node was deactivated")
+
     def rows(self, step: int):
         rows = self.source.rows(step)
         if (reason := self.source.new_hold()) is not None:
             self.health.count("reference held at the limits", reason, always=True)
         return rows
-
-    def _on_joint_trajectory(self, msg):
-        step = self.out.last_step + 1      # the first step it can change: the controller holds the last one
-        try:
-            spline = self.source.accept(msg, step)
-        except TrajectoryError as exc:
-            return self.health.count("joint_trajectory rejected", str(exc), always=True)
-        self.get_logger().info(f"joint_trajectory accepted: {len(msg.points)} points for {list(msg.joint_names)}, "
-                               f"from step {step} (t = {step * self.dt:.6g} s) to t = {spline.end:.6g} s")
 
 
 def main(args=None):

@@ -23,6 +23,11 @@ the plant publishes what they measure (an unmeasured velocity: empty ``velocity`
 and ``ground_truth/hydraulics/state`` (same layouts; for logs and metrics, never for a
 controller — the architecture test enforces it).
 
+A managed node (hydro_common.lifecycle): configure builds the machine (model, mismatch, sensors)
+and its publishers, activate starts the simulation, deactivate puts the valves to neutral and
+holds it (no steps, no states, as ``paused``), cleanup releases the machine; ``autostart``
+(default true) does configure + activate at start.
+
 Lockstep: the plant publishes the state of step k (stamp (k, t_k)) and advances to k+1 only when
 a valve command stamped with step k has arrived; commands for other steps are ignored. Time is
 the plant's, published on ``clock``. Realtime: a wall-clock timer steps the plant with the latest
@@ -39,7 +44,6 @@ import numpy as np
 import rclpy
 import rclpy.executors
 from rclpy.duration import Duration
-from rclpy.node import Node
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -49,6 +53,7 @@ from std_msgs.msg import Float64MultiArray, String
 from hydro_dynamics.parallel import PlatformError
 from hydro_common.paths import read_description
 from hydro_common.layout import HYDRAULICS, VALVE_COMMAND, LayoutError
+from hydro_common.lifecycle import ManagedNode
 from hydro_common.node import (Health, Inbox, PolledSubscription, array_message, as_bool, as_float, as_floats, as_int, declare, one_of, spin_node,
                                run_node)
 
@@ -60,9 +65,16 @@ from .sensors import Machine, sensor_names
 from .schedule import DeadlineSchedule
 
 
-class PlantNode(Node):
+class PlantNode(ManagedNode):
+    NAME = "plant"
+
     def __init__(self, **kwargs):
-        super().__init__("plant", **kwargs)
+        super().__init__(**kwargs)
+        self.mode = declare(self, "mode", "lockstep", "lockstep | realtime (start only)",
+                            check=one_of("lockstep", "realtime"))      # the loop to run, before configure
+        self.paused, self.step_index, self.commands = False, 0, None
+
+    def configure(self):
         robot = declare(self, "robot", "hdhsm7", "config/robots name or YAML path (start only)")
         rate = declare(self, "rate", 1000.0, "plant steps per second (start only)", check=as_float(0.0, 1e6))
         self.rate = rate
@@ -160,10 +172,24 @@ class PlantNode(Node):
         pub.publish(String(data=urdf.read_text()))
         return pub
 
-    def destroy_node(self):
+    def released(self):
         if isinstance(self.commands, PolledSubscription):
             self.commands.destroy()
+        self.commands = None
+
+    def deactivated(self):
+        self.machine.neutral()
+        self.get_logger().info(f"deactivated at step {self.step_index} (t = {self.plant.t:.6g} s): valves to "
+                               "neutral, the simulation holds until activated")
+
+    def destroy_node(self):
+        self.released()
         return super().destroy_node()
+
+    @property
+    def holding(self) -> bool:
+        """Paused (the parameter) or not active (the lifecycle): no steps, no states."""
+        return self.paused or not self.active
 
     # -- parameters -------------------------------------------------------------------------------
     SETTABLE = {"watchdog": as_float(0.0), "lockstep_timeout": as_float(0.0), "paused": as_bool()}
@@ -190,11 +216,11 @@ class PlantNode(Node):
         return SetParametersResult(successful=True)
 
     def hold(self, executor) -> bool:
-        """While ``paused``: serve callbacks (the parameter service resumes it), nothing else.
-        False if the node is shut down meanwhile."""
-        if self.paused:
+        """While :attr:`holding`: serve callbacks (the parameter and lifecycle services resume it),
+        nothing else. False if the node is shut down meanwhile."""
+        if self.paused and self.active:
             self.get_logger().info(f"paused at step {self.step_index}: set paused false to go on")
-        while self.paused:
+        while self.holding:
             executor.spin_once(timeout_sec=0.05)
             if not rclpy.ok(context=self.context):
                 return False
@@ -294,10 +320,11 @@ class PlantNode(Node):
             republish = time.monotonic() + 0.5
             self.read_commands()
             while (self.command_step != self.step_index and (not started or time.monotonic() < deadline)
-                   or self.paused):
-                if self.paused:
+                   or self.holding):
+                if self.holding:
                     if not self.hold(executor):
                         return
+                    self.publish_state()               # resumed (or configured anew): the state it waits on
                     deadline = time.monotonic() + self.lockstep_timeout
                     republish = time.monotonic() + 0.5
                     continue
@@ -370,7 +397,7 @@ def run_realtime(node: PlantNode, executor) -> None:
     schedule = DeadlineSchedule(period, time.monotonic(), MAX_CATCHUP)
     last_spin = time.monotonic()
     while rclpy.ok(context=node.context):
-        if node.paused:                               # resumed: the schedule starts again from now
+        if node.holding:                              # resumed: the schedule starts again from now
             if not node.hold(executor):
                 return
             schedule.restart(time.monotonic())

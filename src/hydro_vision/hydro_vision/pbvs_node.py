@@ -21,21 +21,22 @@ same whatever the machine's load; a frame neither seen nor announced ``frame_tim
 after the plant moved past its step (a camera that died) is one too, with a warning. Realtime: each joint state k is answered with the reference of step
 k + 1; frames update the plan when they come.
 
+A managed node (hydro_common.lifecycle): configure loads the vision config and the planner,
+activate starts servoing from the next joint state, deactivate publishes nothing.
+
 Parameters (start only): ``config`` (config/vision name or YAML path), ``planner``, ``rate`` (the
 plant's steps per second), ``mode`` (lockstep | realtime), ``frame_timeout`` (s).
 """
 from __future__ import annotations
 
-import sys
-
 import numpy as np
-from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64MultiArray
 
 from hydro_common.checks import as_float, one_of
 from hydro_common.layout import VISION_TARGET
+from hydro_common.lifecycle import ManagedNode
 from hydro_common.node import array_message, output_qos, run_node, use_dds_profile
 from hydro_common.parameters import declare
 from hydro_common.step_node import ReferenceOutput, StepHost, read_joints
@@ -44,9 +45,10 @@ from hydro_dynamics.eye_in_hand import load_vision_config
 from .servo import PLANNERS, FrameParts, VisualServo
 
 
-class PbvsNode(Node):
-    def __init__(self, **kwargs):
-        super().__init__("pbvs", **kwargs)
+class PbvsNode(ManagedNode):
+    NAME = "pbvs"
+
+    def configure(self):
         config = load_vision_config(declare(self, "config", "pbvs_arm5", "config/vision name or YAML path (start only)"))
         planner = declare(self, "planner", "bspline", "bspline | baseline (start only)", check=one_of(*PLANNERS))
         self.rate = declare(self, "rate", 1000.0, "the plant's steps per second (start only)", check=as_float(0.0, 1e6))
@@ -103,4 +105,4 @@ def main(args=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(main())
