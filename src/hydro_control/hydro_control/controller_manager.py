@@ -77,6 +77,7 @@ class ControllerManager:
         self._law = None                 # the law that computed the last command (None: neutral)
         self._take_over = False          # a switch activated a law: start() at the next compute
         self.took_over = False           # the last compute was an incoming law's first command
+        self.log = None                  # log(text): told the step a switch takes effect
 
     # -- load / configure / unload ---------------------------------------------------------------
     def load(self, name: str, type: str | None = None, gains_file: str = "") -> Loaded:
@@ -196,9 +197,10 @@ class ControllerManager:
         return True, "; ".join([done] + notes)
 
     # -- the control step ----------------------------------------------------------------------------
-    def compute(self, measurement, reference=None, feedforward=None) -> np.ndarray:
-        """The valve command of this control step: the active law's (neutral with none). At the first
-        step after a switch the incoming law takes over bumplessly (module docstring)."""
+    def compute(self, measurement, reference=None, feedforward=None, step=None) -> np.ndarray:
+        """The valve command of this control step (``step``: its number, for the log): the active
+        law's (neutral with none). At the first step after a switch the incoming law takes over
+        bumplessly (module docstring)."""
         entry, self.took_over = self.active, False
         if entry is None:
             volts, self._law = np.zeros(self.n), None
@@ -206,6 +208,8 @@ class ControllerManager:
             law = entry.controller
             if self._take_over and law is not self._law:
                 self.took_over = True
+                if self.log is not None:
+                    self.log(f"{entry.name} commands the valves from step {step}")
                 law.take_estimator(self._law)
                 m = law.estimate(measurement)
                 law.start(m, self.last_command.copy(), reference, feedforward, previous=self._law)
