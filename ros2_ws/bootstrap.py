@@ -9,7 +9,7 @@ sets AMENT_PREFIX_PATH to the venv. Run it with the venv's python after `pip ins
 
 An editable install (`pip install -e`, `make dev`) installs no data files: for each package installed
 editable this script writes its ament index marker and links share/<pkg>/package.xml, its config
-folders (setup.py: config=[...]) and its launch folder (launch=True) to the source tree, so an edit
+folders (setup.py: config=[...]) and its launch files (launch=True) to the source tree, so an edit
 there is seen at once, as the Python modules are.
 """
 import ast
@@ -68,7 +68,17 @@ def link_share(prefix: Path, pkg: str, source: Path) -> None:
     for folder in folders:
         _link(share / "config" / folder, repo_config / folder)
     if launch:
-        _link(share / "launch", source / "launch")
+        # a real folder with one link per launch file, as colcon --symlink-install lays it out: `ros2
+        # launch PKG FILE` looks for FILE with os.walk, which does not enter a linked folder (a new
+        # launch file needs another make dev)
+        folder = share / "launch"
+        if folder.is_symlink() or folder.is_file():
+            folder.unlink()
+        elif folder.is_dir():
+            shutil.rmtree(folder)
+        folder.mkdir(parents=True)
+        for path in sorted((source / "launch").glob("*.launch.py")):
+            (folder / path.name).symlink_to(path)
 
 
 def main() -> int:

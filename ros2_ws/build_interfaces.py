@@ -3,7 +3,8 @@
 
 No wheel of control_msgs, tf2_msgs or controller_manager_msgs exists on the package index, so their
 interfaces (the FollowJointTrajectory action MoveIt drives an arm with, JointTrajectoryControllerState,
-TFMessage of /tf, the controller manager's list/load/configure/switch/unload services) are generated
+TFMessage of /tf, the controller manager's list/load/configure/switch/unload services; and
+composition_interfaces, which launch_ros.actions imports, so the real `ros2 launch` needs it) are generated
 here with the PyPI rosidl generator, typesupport and ament_cmake wheels and plain CMake (the `cmake`
 wheel), as colcon would build an ament_cmake package, and installed into the venv, which is the
 ament prefix (share/, lib/, lib/pythonX.Y/site-packages/). The packages keep the upstream names and
@@ -30,7 +31,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 INTERFACES = HERE / "interfaces"
 FIXES = INTERFACES / "wheel_fixes.cmake"
-PACKAGES = ("tf2_msgs", "control_msgs", "controller_manager_msgs")   # built in this order (none needs another)
+PACKAGES = ("tf2_msgs", "control_msgs", "controller_manager_msgs",   # built in this order (none needs another)
+            "composition_interfaces")
 STAMP = "installed"                               # in the cache folder: what the build installed
 
 

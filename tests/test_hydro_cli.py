@@ -276,6 +276,7 @@ def test_launch_reports_a_dying_required_node(tmp_path):
 
 
 def test_launch_files_refer_to_existing_executables_and_match_the_scenarios():
+    """The generated launch files are current; what they start is tests/test_launch_files.py's."""
     gen = subprocess.run([sys.executable, str(REPO / "tools/gen_launch.py"), "--check"], capture_output=True, text=True,
                          timeout=120)
     assert gen.returncode == 0, gen.stderr
@@ -288,15 +289,12 @@ def test_launch_files_refer_to_existing_executables_and_match_the_scenarios():
     assert len(launch_files) == len(list((REPO / "config/scenarios").glob("*.yaml"))) >= 2
     for path in launch_files:
         tree = ast.parse(path.read_text())
-        calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call) and getattr(n.func, "id", "") == "Node"]
+        calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call) and getattr(n.func, "id", "") in ("Node", "LifecycleNode")]
         assert calls
         for call in calls:
             kw = {k.arg: k.value for k in call.keywords}
             package, executable = kw["package"].value, kw["executable"].value
             assert executable in entry_points[package], f"{path.name}: {package}/{executable}"
-            robot = ast.literal_eval(kw["parameters"])[0].get("robot") if "parameters" in kw else None
-            if robot:
-                assert (REPO / "config/robots" / f"{robot}.yaml").is_file()
 
 
 @pytest.mark.dds

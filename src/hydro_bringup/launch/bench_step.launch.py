@@ -1,21 +1,50 @@
 """HYDROïD bench (seed 002 Table I), open-loop 3 V valve step — generated from config/scenarios/bench_step.yaml by tools/gen_launch.py.
 
-ros2 launch hydro_bringup bench_step.launch.py
+ros2 launch hydro_bringup bench_step.launch.py [NAME:=VALUE ...]   (--show-args: the arguments)
+
+Arguments (default: the scenario's): robot, namespace, use_sim_time, record, bag.
+Nothing of hydro is imported here: the nodes read their configuration themselves, and the recorder
+is the `hydro` executable. The recorder starts first, but the plant is not held for it as `hydro
+launch --record` holds it (paused until the recorder has matched every topic), so a bag may lack
+the first steps.
 """
+import time
+
 from launch import LaunchDescription
-from launch_ros.actions import Node
+from launch.actions import DeclareLaunchArgument, ExecuteProcess
+from launch.conditions import IfCondition
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node, PushRosNamespace
+from launch_ros.substitutions import ExecutableInPackage
 
 
 def generate_launch_description():
     return LaunchDescription([
+        DeclareLaunchArgument('robot', default_value='hydroid_bench',
+                              description='config/robots name or YAML path of every node that takes a robot'),
+        DeclareLaunchArgument('namespace', default_value='',
+                              description='ROS namespace of every node'),
+        DeclareLaunchArgument('use_sim_time', default_value='false',
+                              description="the nodes but the plant (the clock's source) on the plant's /clock"),
+        DeclareLaunchArgument('record', default_value='false',
+                              description="true: also record every topic with `hydro bag record -a` into 'bag'"),
+        DeclareLaunchArgument('bag', default_value=time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S'),
+                              description="the recording's folder (created; must not exist)"),
+        PushRosNamespace(LaunchConfiguration('namespace')),
+        ExecuteProcess(cmd=[ExecutableInPackage('hydro', 'hydro_bringup'), 'bag', 'record', '-o',
+                            LaunchConfiguration('bag'), '-a'],
+                       output='screen', condition=IfCondition(LaunchConfiguration('record'))),
         Node(package='hydro_sim',
              executable='plant_node',
              name='plant',
-             parameters=[{'robot': 'hydroid_bench', 'mode': 'lockstep', 'rate': 1000.0}],
+             parameters=[{'robot': LaunchConfiguration('robot'), 'mode': 'lockstep', 'rate': 1000.0}],
              output='screen'),
         Node(package='hydro_bringup',
              executable='valve_signal_node',
              name='valve_signal',
-             parameters=[{'signal': 'step', 'amplitude': [3.0], 'start_time': 0.1}],
+             parameters=[{'signal': 'step',
+                          'amplitude': [3.0],
+                          'start_time': 0.1,
+                          'use_sim_time': LaunchConfiguration('use_sim_time')}],
              output='screen'),
     ])

@@ -1,35 +1,72 @@
 """platform3 (thesis rig, 38.5 kg load) under computed-force control on T2 — generated from config/scenarios/platform3_closed_loop.yaml by tools/gen_launch.py.
 
-ros2 launch hydro_bringup platform3_closed_loop.launch.py
+ros2 launch hydro_bringup platform3_closed_loop.launch.py [NAME:=VALUE ...]   (--show-args: the arguments)
+
+Arguments (default: the scenario's): robot, controller, gains, namespace, use_sim_time, record, bag.
+Nothing of hydro is imported here: the nodes read their configuration themselves, and the recorder
+is the `hydro` executable. The recorder starts first, but the plant is not held for it as `hydro
+launch --record` holds it (paused until the recorder has matched every topic), so a bag may lack
+the first steps.
 """
+import time
+
 from launch import LaunchDescription
-from launch_ros.actions import Node
+from launch.actions import DeclareLaunchArgument, ExecuteProcess
+from launch.conditions import IfCondition
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node, PushRosNamespace
+from launch_ros.substitutions import ExecutableInPackage
 
 
 def generate_launch_description():
     return LaunchDescription([
+        DeclareLaunchArgument('robot', default_value='platform3',
+                              description='config/robots name or YAML path of every node that takes a robot'),
+        DeclareLaunchArgument('controller', default_value='computed_force',
+                              description="the controller node's law (hydro_control.registry name)"),
+        DeclareLaunchArgument('gains', default_value='',
+                              description="the controller's gains_file (path or config/controllers name; '' = its default file)"),
+        DeclareLaunchArgument('namespace', default_value='',
+                              description='ROS namespace of every node'),
+        DeclareLaunchArgument('use_sim_time', default_value='false',
+                              description="the nodes but the plant (the clock's source) on the plant's /clock"),
+        DeclareLaunchArgument('record', default_value='false',
+                              description="true: also record every topic with `hydro bag record -a` into 'bag'"),
+        DeclareLaunchArgument('bag', default_value=time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S'),
+                              description="the recording's folder (created; must not exist)"),
+        PushRosNamespace(LaunchConfiguration('namespace')),
+        ExecuteProcess(cmd=[ExecutableInPackage('hydro', 'hydro_bringup'), 'bag', 'record', '-o',
+                            LaunchConfiguration('bag'), '-a'],
+                       output='screen', condition=IfCondition(LaunchConfiguration('record'))),
         Node(package='hydro_sim',
              executable='plant_node',
              name='plant',
-             parameters=[{'robot': 'platform3',
- 'mode': 'lockstep',
- 'rate': 1000.0,
- 'initial_positions': [0.6, 0.0, 0.0],
- 'lockstep_timeout': 30.0}],
+             parameters=[{'robot': LaunchConfiguration('robot'),
+                          'mode': 'lockstep',
+                          'rate': 1000.0,
+                          'initial_positions': [0.6, 0.0, 0.0],
+                          'lockstep_timeout': 30.0}],
              output='screen'),
         Node(package='hydro_control',
              executable='trajectory_node',
              name='trajectory',
-             parameters=[{'robot': 'platform3', 'trajectory': 'T2', 'rate': 1000.0}],
+             parameters=[{'robot': LaunchConfiguration('robot'),
+                          'trajectory': 'T2',
+                          'rate': 1000.0,
+                          'use_sim_time': LaunchConfiguration('use_sim_time')}],
              output='screen'),
         Node(package='hydro_control',
              executable='feedforward_node',
              name='feedforward',
-             parameters=[{'robot': 'platform3'}],
+             parameters=[{'robot': LaunchConfiguration('robot'), 'use_sim_time': LaunchConfiguration('use_sim_time')}],
              output='screen'),
         Node(package='hydro_control',
              executable='controller_node',
              name='controller',
-             parameters=[{'robot': 'platform3', 'controller': 'computed_force', 'rate': 1000.0}],
+             parameters=[{'robot': LaunchConfiguration('robot'),
+                          'controller': LaunchConfiguration('controller'),
+                          'rate': 1000.0,
+                          'gains_file': LaunchConfiguration('gains'),
+                          'use_sim_time': LaunchConfiguration('use_sim_time')}],
              output='screen'),
     ])
