@@ -19,6 +19,17 @@ commanding (the law and its estimator start afresh), deactivate answers every pl
 neutral valves (the loop goes on, the machine holds), ``autostart`` (default true) does
 configure + activate at start.
 
+Switching controllers at run time, as ros2_control's controller manager (hydro_control.
+controller_manager, docs/DESIGN.md "Switching controllers"): ``controllers`` (start only) names more
+controllers, loaded and configured inactive — registry types or aliases with ``<name>.type`` and
+``<name>.gains_file``; their gains are ``<name>.gains.<key>`` (the node's own controller keeps
+``gains.<key>``). The services ``~/list_controllers``, ``~/load_controller``,
+``~/configure_controller``, ``~/switch_controller`` and ``~/unload_controller``
+(controller_manager_msgs; ``/controller/switch_controller``) switch between them while the loop
+runs: one law at a time commands the valves, the incoming one takes over bumplessly at the next
+control step (the log says which step), none active: neutral valves. The node subscribes
+``joint_states`` and ``feedforward`` if any of its controllers reads them.
+
 The step protocol is the step host's (hydro_common.steps, docs/topics.md): lockstep, the command of
 step k is computed once, only from the state of step k (hydraulics/state stamped k, joint_states of
 time t_k), the reference stamped k and the feedforward stamped k, in whatever order they arrive;
@@ -42,7 +53,8 @@ from hydro_common.step_node import StepHost, read_joints
 from hydro_sim.model import load_model
 
 from .base import Measurement
-from .registry import CONTROLLERS, make_controller
+from .manager_services import attach_manager
+from .registry import CONTROLLERS
 
 
 class ControllerNode(ManagedNode):
@@ -59,26 +71,27 @@ class ControllerNode(ManagedNode):
                           check=as_float(0.0), on_set=lambda age: setattr(self.core, "max_age", age))
         decimation = declare(self, "decimation", 1, "control every N-th plant step (start only)", check=as_int(1))
         self.model = load_model(robot, dt=1.0 / self.rate)                # the nominal model, no simulator
-        self.controller = c = make_controller(name, self.model, gains or None, decimation / self.rate)
+        self.manager, c = attach_manager(self, self.model, decimation / self.rate, name, gains)   # + controllers
+        self.controller = c                                               # the law of `controller`
         settable(self, "gains", c.gains, c.set_gains)
         self.n_act, self.nq, self.names = len(self.model.hyd.specs), self.model.n_mech, list(self.model.joint_names)
         self.host, self._msg = (host := StepHost(self)), None
         self.pub = self.health.publisher(Float64MultiArray, "valve_command", output_qos())
         host.clock(Float64MultiArray, "hydraulics/state", lambda m: self._stamped(HYDRAULICS, m, self.n_act))
-        if c.uses_joint_states:
+        if "joint_states" in self.manager.inputs:
             host.port(JointState, "joint_states", lambda m: read_joints(m, self.names, self.rate, True), same_step=True)
         host.port(Float64MultiArray, "reference", lambda m: self._stamped(REFERENCE, m, self.nq), stale=True)
-        if c.needs_feedforward:
+        if "feedforward" in self.manager.inputs:
             host.port(Float64MultiArray, "feedforward", lambda m: self._stamped(FEEDFORWARD, m, self.nq), stale=True)
         self.core = host.start(self._publish, compute=self._compute, mode=mode, decimation=decimation,
                                dt=1.0 / self.rate, max_age=max_age, neutral=np.zeros(self.n_act),
-                               on_stale=lambda: (c.reset(), c.reset_estimator()))
+                               on_stale=self.manager.reset)
         self.get_logger().info(f"{robot}: controller {name}, {self.n_act} valves, {mode}")
 
     def _stamped(self, layout, msg, size):
         (step, t), values = layout.read(msg, size)
-        if layout is REFERENCE and values.shape[0] < self.controller.reference_rows:
-            raise LayoutError(f"this controller needs {self.controller.reference_rows} rows (q_d … q⃛_d), "
+        if layout is REFERENCE and values.shape[0] < self.manager.reference_rows:
+            raise LayoutError(f"this controller needs {self.manager.reference_rows} rows (q_d … q⃛_d), "
                               f"got {values.shape[0]}")
         return step, t, values
 
@@ -86,7 +99,7 @@ class ControllerNode(ManagedNode):
         rows = HYDRAULICS.rows_by_name(inputs["hydraulics/state"])
         q, qd = inputs.get("joint_states") or (np.full(self.nq, np.nan),) * 2
         m = Measurement(t, q, qd, rows["p_a"], rows["p_b"], rows["spool"], rows["length"], rows["velocity"])
-        volts = self.controller.control(m, inputs["reference"], inputs.get("feedforward"))   # estimates the unmeasured
+        volts = self.manager.compute(m, inputs["reference"], inputs.get("feedforward"), step)  # the active law
         if not np.all(np.isfinite(volts)):
             self.health.count("controller output not finite", f"step {step}: valves to neutral", "error")
             return np.zeros(self.n_act)
