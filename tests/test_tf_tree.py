@@ -74,7 +74,7 @@ def test_end_effector_from_the_transforms_is_the_robots_forward_kinematics(name)
         q = random_q(robot, rng)
         pose = compose(tree.moving(q) + tree.fixed, desc["base_link"], desc["ee_frame"])
         worst = max(worst, np.abs(pose - robot.ee_pose(q)).max(), np.abs(pose - yaml_fk(desc, q)).max())
-    assert worst <= 1e-9          # observed 5.3e-15 (hdhsm7, the 13 m crane), ≤ 2.2e-15 the others
+    assert worst <= 1e-9          # observed 5.3e-15 (hdhsm7, metres of reach), ≤ 2.2e-15 the others
 
 
 @pytest.mark.parametrize("name", ROBOTS)
