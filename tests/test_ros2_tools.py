@@ -194,3 +194,27 @@ def test_topic_echo_once_timeout_covers_the_wait_for_a_message(ros, domain_id):
         echo.kill()
     assert echo.returncode == 0, stderr
     assert stdout.strip() == "data: hello\n---"
+
+
+@pytest.mark.dds
+@pytest.mark.slow
+def test_parameters_doc_is_what_the_nodes_declare():
+    """docs/PARAMETERS.md equals what tools/gen_param_docs.py reads from the nodes (each built in a
+    private domain, configured if managed); it has a section for every node executable our
+    packages declare (all console scripts but the three command-line tools) and the parameters
+    declared at configure (the controller's gains.* for each controller, autostart's default)."""
+    from importlib import metadata
+    gen = subprocess.run([sys.executable, str(REPO / "tools/gen_param_docs.py"), "--check"], capture_output=True,
+                         text=True, timeout=600)
+    assert gen.returncode == 0, gen.stderr[-3000:]
+    text = (REPO / "docs" / "PARAMETERS.md").read_text()
+    scripts = {(setup.parent.name, ep.name) for setup in (REPO / "src").glob("*/setup.py")
+               for ep in metadata.distribution(setup.parent.name).entry_points if ep.group == "console_scripts"}
+    nodes = {s for s in scripts if s[1] not in ("hydro", "hydro-study", "hydro-size")}
+    import re
+    sections = set(re.findall(r"^## (\S+) — `(\S+) \1`$", text, re.M))
+    assert {(pkg, exe) for exe, pkg in sections} == nodes
+    for controller in ("velocity", "pid_position", "backstepping"):
+        assert f"#### `controller:={controller}`" in text
+    assert "| `gains.position_kp` |" in text and "| `gains.Kp` | 20 | 1/s |" in text
+    assert "| `autostart` | boolean | true | start only |" in text
