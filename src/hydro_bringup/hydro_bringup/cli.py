@@ -1,10 +1,10 @@
 """``hydro`` — run, launch, inspect, record and replay hydro nodes without ros2cli.
 
-  hydro run PKG EXECUTABLE [--ros-args ...]        like ros2 run
+  hydro run PKG EXECUTABLE [--ros-args ...]        like ros2 run (hydro run -h: the executables)
   hydro launch SCENARIO.yaml [--duration S] [--record DIR] [--domain-id N]
   hydro param list | dump NODE | get | describe NODE NAME | set NODE NAME VALUE   like ros2 param
-  hydro topic list | echo TOPIC [--once] [--field F] | hz TOPIC | pub TOPIC TYPE VALUES
-  hydro bag record -o DIR (-a | TOPICS...) [--storage mcap|sqlite3] | info DIR | play DIR [--rate R] [--loop] [--topics ...] [--clock]
+  hydro topic list | echo TOPIC [--once] [--field F] [--timeout S] | hz TOPIC | pub TOPIC TYPE VALUES
+  hydro bag record -o DIR (-a | TOPICS...) [--storage mcap|sqlite3] | info DIR | play DIR [--rate R] [--loop] [--topics ...] [--clock [HZ]]
   hydro report BAG --out DIR [--signals q,error,p_a,volts] [--csv FILE]
                                                    results table and plots of a recorded run, any signal, CSV
   hydro experiment NAME [--out DIR] [--short] [--transport inprocess|dds] [--only GLOB]
