@@ -15,8 +15,9 @@ from hydro_common.errors import ModelError  # noqa: E402
 from hydro_common.paths import read_description  # noqa: E402
 
 #: the managed (lifecycle) nodes: started with autostart false and taken through configure and
-#: activate by launch events, as launch_ros' lifecycle example does; False: plain Nodes (autostart)
-LIFECYCLE = False
+#: activate by launch events, as launch_ros' lifecycle example does (Jazzy's LifecycleNode has no
+#: autostart of its own); False: plain Nodes that configure and activate themselves (autostart)
+LIFECYCLE = True
 MANAGED = {("hydro_sim", "plant_node"), ("hydro_control", "controller_node"), ("hydro_control", "trajectory_node"),
            ("hydro_control", "feedforward_node"), ("hydro_vision", "pbvs_node")}
 

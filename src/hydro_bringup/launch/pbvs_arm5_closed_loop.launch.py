@@ -11,11 +11,27 @@ the first steps.
 import time
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, ExecuteProcess
+from launch.actions import DeclareLaunchArgument, EmitEvent, ExecuteProcess, RegisterEventHandler
 from launch.conditions import IfCondition
+from launch.event_handlers import OnProcessStart
+from launch.events import matches_action
 from launch.substitutions import LaunchConfiguration
-from launch_ros.actions import Node, PushRosNamespace
+from launch_ros.actions import LifecycleNode, Node, PushRosNamespace
+from launch_ros.event_handlers import OnStateTransition
+from launch_ros.events.lifecycle import ChangeState
 from launch_ros.substitutions import ExecutableInPackage
+from lifecycle_msgs.msg import Transition
+
+
+def managed(node):
+    """``node`` (a LifecycleNode started with autostart false) configured when its process starts
+    and activated once it is inactive (launch_ros' lifecycle example)."""
+    def change(transition):
+        return EmitEvent(event=ChangeState(lifecycle_node_matcher=matches_action(node), transition_id=transition))
+    return [RegisterEventHandler(OnStateTransition(target_lifecycle_node=node, goal_state='inactive',
+                                                   entities=[change(Transition.TRANSITION_ACTIVATE)])),
+            RegisterEventHandler(OnProcessStart(target_action=node, on_start=[change(Transition.TRANSITION_CONFIGURE)])),
+            node]
 
 
 def generate_launch_description():
@@ -40,15 +56,17 @@ def generate_launch_description():
         ExecuteProcess(cmd=[ExecutableInPackage('hydro', 'hydro_bringup'), 'bag', 'record', '-o',
                             LaunchConfiguration('bag'), '-a', '-x', '^/camera/(image_raw|depth/image_raw)$'],
                        output='screen', condition=IfCondition(LaunchConfiguration('record'))),
-        Node(package='hydro_sim',
-             executable='plant_node',
-             name='plant',
-             parameters=[{'robot': LaunchConfiguration('robot'),
-                          'mode': 'lockstep',
-                          'rate': 1000.0,
-                          'lockstep_timeout': 30.0,
-                          'initial_positions': [0.362544, 1.157426, -2.278247, -0.449975, 0.0]}],
-             output='screen'),
+        *managed(LifecycleNode(package='hydro_sim',
+                               executable='plant_node',
+                               name='plant',
+                               namespace='',
+                               parameters=[{'robot': LaunchConfiguration('robot'),
+                                            'mode': 'lockstep',
+                                            'rate': 1000.0,
+                                            'lockstep_timeout': 30.0,
+                                            'initial_positions': [0.362544, 1.157426, -2.278247, -0.449975, 0.0],
+                                            'autostart': False}],
+                               output='screen')),
         Node(package='hydro_sim',
              executable='camera_node',
              name='camera',
@@ -57,25 +75,29 @@ def generate_launch_description():
                           'rate': 1000.0,
                           'use_sim_time': LaunchConfiguration('use_sim_time')}],
              output='screen'),
-        Node(package='hydro_vision',
-             executable='pbvs_node',
-             name='pbvs',
-             parameters=[{'config': 'pbvs_arm5',
-                          'planner': 'bspline',
-                          'rate': 1000.0,
-                          'mode': 'lockstep',
-                          'use_sim_time': LaunchConfiguration('use_sim_time')}],
-             output='screen'),
-        Node(package='hydro_control',
-             executable='controller_node',
-             name='controller',
-             parameters=[{'robot': LaunchConfiguration('robot'),
-                          'controller': LaunchConfiguration('controller'),
-                          'rate': 1000.0,
-                          'mode': 'lockstep',
-                          'gains_file': LaunchConfiguration('gains'),
-                          'use_sim_time': LaunchConfiguration('use_sim_time')}],
-             output='screen'),
+        *managed(LifecycleNode(package='hydro_vision',
+                               executable='pbvs_node',
+                               name='pbvs',
+                               namespace='',
+                               parameters=[{'config': 'pbvs_arm5',
+                                            'planner': 'bspline',
+                                            'rate': 1000.0,
+                                            'mode': 'lockstep',
+                                            'use_sim_time': LaunchConfiguration('use_sim_time'),
+                                            'autostart': False}],
+                               output='screen')),
+        *managed(LifecycleNode(package='hydro_control',
+                               executable='controller_node',
+                               name='controller',
+                               namespace='',
+                               parameters=[{'robot': LaunchConfiguration('robot'),
+                                            'controller': LaunchConfiguration('controller'),
+                                            'rate': 1000.0,
+                                            'mode': 'lockstep',
+                                            'gains_file': LaunchConfiguration('gains'),
+                                            'use_sim_time': LaunchConfiguration('use_sim_time'),
+                                            'autostart': False}],
+                               output='screen')),
         Node(package='hydro_bringup',
              executable='state_publisher',
              name='state_publisher',
