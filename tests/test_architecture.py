@@ -37,7 +37,7 @@ ROS_RUNTIME = {"rclpy", "launch", "launch_ros"}
 # modules that are ROS adapters or ROS tools by purpose (besides every *_node.py)
 ROS_MODULES = {"hydro_common/node.py", "hydro_common/health.py", "hydro_common/parameters.py", "hydro_common/polling.py",
                "hydro_common/images.py", "hydro_common/lifecycle.py", "hydro_bringup/bag.py", "hydro_bringup/topic.py",
-               "hydro_bringup/launcher.py", "hydro_bringup/transport.py", "hydro_bringup/pbvs_transport.py", "hydro_bringup/param.py",
+               "hydro_bringup/launcher.py", "hydro_bringup/transitions.py", "hydro_bringup/transport.py", "hydro_bringup/pbvs_transport.py", "hydro_bringup/param.py",
                "hydro_control/follow_joint_trajectory.py", "hydro_control/manager_services.py"}
 
 

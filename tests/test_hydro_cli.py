@@ -267,7 +267,7 @@ def test_launch_reports_a_dying_required_node(tmp_path):
     out = subprocess.run([HYDRO, "launch", str(scenario), "--log-dir", str(logs), "--quiet"],
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 2, out.stdout + out.stderr
-    assert "required node plant exited with code 2" in out.stderr
+    assert "/plant: configure failed" in out.stderr                  # its lifecycle, driven by hydro launch
     assert "unknown robot 'no_such'" in out.stderr                   # its last log lines
     assert subprocess.run(["pgrep", "-f", str(logs)], capture_output=True, text=True, timeout=30).stdout.strip() == ""
     bad = subprocess.run([HYDRO, "launch", str(tmp_path / "missing.yaml")], capture_output=True, text=True,

@@ -21,6 +21,7 @@ from hydro_common.paths import config_directory
 from hydro_common.schema import Number, Schema, field, validate
 
 from .run import find_executable
+from .transitions import bring_up, is_managed
 
 
 class ScenarioError(ValueError):
@@ -158,6 +159,11 @@ def _node_path(node: dict, namespace: str | None) -> tuple[str, str]:
     return node["name"], "/" + ns.strip("/")
 
 
+def _fqn(node: dict, namespace: str | None) -> str:
+    name, ns = _node_path(node, namespace)
+    return f"{ns.rstrip('/')}/{name}"
+
+
 def _wait_for_nodes(watcher, nodes, namespace, procs, timeout=60.0, cancelled=lambda: False) -> list[str]:
     """Block until every scenario node is in the graph with an endpoint of its own (a publisher or a
     subscription besides /rosout and /parameter_events: it has got through its constructor), or
@@ -265,9 +271,12 @@ def launch(scenario: dict, duration: float | None = None, record: str | None = N
         # a recorded run: the plants start paused and go on once every node is up and the recorder
         # has matched all their topics, so the bag holds every topic from step 0 (a node that is
         # discovered late would otherwise lose its first messages: its first second, once, in CI)
-        gated = []
+        gated, managed = [], []
         for node in scenario["nodes"]:
             params = dict(node.get("parameters") or {})
+            if is_managed(node):                        # configured and activated below, through its lifecycle
+                params["autostart"] = False
+                managed.append(node)
             if recorder is not None and _is_plant(node) and "paused" not in params:
                 params["paused"] = True
                 gated.append(node)
@@ -279,7 +288,21 @@ def launch(scenario: dict, duration: float | None = None, record: str | None = N
             procs.append(Process(node["name"], cmd, env, logs / f"{node['name']}.log", echo))
             if recorder is not None and node is scenario["nodes"][0] and not gated:
                 _wait_for_recorder(recorder)
-        if gated:
+        if managed:
+            by_name = {n["name"]: p for n, p in zip(scenario["nodes"], procs)}
+            error = bring_up(watcher, [(_fqn(n, namespace), _is_plant(n), lambda p=by_name[n["name"]]: p.proc.poll() is None)
+                                       for n in managed], cancelled=lambda: bool(stopping))
+            if error and not stopping:
+                name = next(n["name"] for n in managed if error.startswith(_fqn(n, namespace)))
+                end = time.monotonic() + 2.0            # its reason, logged before it answered, read by the pump
+                while not any("failed" in line for line in by_name[name].lines) and time.monotonic() < end:
+                    time.sleep(0.05)
+                print(f"\n[hydro] {error}; its last log lines:", file=sys.stderr)
+                for line in by_name[name].lines[-15:]:
+                    print(f"  [{name}] {line}", file=sys.stderr)
+                stopping.append(error)
+                code = 2
+        if gated and not stopping:
             cancelled = lambda: bool(stopping)          # noqa: E731  (Ctrl-C while starting)
             missing = _wait_for_nodes(watcher, scenario["nodes"], namespace, procs, cancelled=cancelled)
             if missing and not stopping:

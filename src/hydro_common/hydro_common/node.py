@@ -121,9 +121,12 @@ def run_node(factory, name: str, args=None, spin=None) -> int:
     finally:
         try:
             node.destroy_node()
-        except Exception:          # already invalid after a shutdown in the middle of a callback
+        except (Exception, KeyboardInterrupt):   # already invalid after a shutdown in a callback, or a
+            pass                                 # second Ctrl-C (a terminal's to the process group, then ros2 launch's)
+        try:
+            rclpy.try_shutdown()
+        except KeyboardInterrupt:
             pass
-        rclpy.try_shutdown()
     return code
 
 

@@ -72,7 +72,7 @@ class PlantNode(ManagedNode):
         super().__init__(**kwargs)
         self.mode = declare(self, "mode", "lockstep", "lockstep | realtime (start only)",
                             check=one_of("lockstep", "realtime"))      # the loop to run, before configure
-        self.paused, self.step_index, self.commands = False, 0, None
+        self.paused, self.step_index, self.commands, self._told = False, 0, None, False
 
     def configure(self):
         robot = declare(self, "robot", "hdhsm7", "config/robots name or YAML path (start only)")
@@ -87,9 +87,7 @@ class PlantNode(ManagedNode):
         machine = machine_description(robot, mismatch)
         if sensors not in sensor_names(machine[1]):
             raise ValueError(f"parameter 'sensors' = {sensors!r}: one of {', '.join(sensor_names(machine[1]))}")
-        robot_arg = robot
-        robot = machine
-        self.plant = load_plant(robot, dt=1.0 / rate)
+        self.plant = load_plant(machine, dt=1.0 / rate)
         n_mech = self.plant.n_mech
         default = [float(x) for x in self.plant.y[:n_mech]]
         initial = declare(self, "initial_positions", default, "start pose, one per joint (start only)",
@@ -98,9 +96,8 @@ class PlantNode(ManagedNode):
             reason = plant_limits(self.plant)(np.asarray(initial)) if plant_limits(self.plant) else None
             if reason:
                 raise ValueError(f"parameter 'initial_positions' = {initial}: {reason}")
-            self.plant = load_plant(robot, dt=1.0 / rate, initial=initial)
+            self.plant = load_plant(machine, dt=1.0 / rate, initial=initial)
         self.machine = Machine(self.plant, sensors, seed, description=machine[1])
-        robot = robot_arg
         self.watchdog = declare(self, "watchdog", 0.05, "s: an older command → neutral valves (realtime; "
                                 "settable)", read_only=False, check=as_float(0.0))
         self.lockstep_timeout = declare(self, "lockstep_timeout", 1.0, "wall s to wait for a step's command "
@@ -177,6 +174,14 @@ class PlantNode(ManagedNode):
             self.commands.destroy()
         self.commands = None
 
+    def activated(self):
+        self._tell_paused()
+
+    def _tell_paused(self):
+        if self.paused and self.active and not self._told:
+            self.get_logger().info(f"paused at step {self.step_index}: set paused false to go on")
+        self._told = self.paused and self.active
+
     def deactivated(self):
         self.machine.neutral()
         self.get_logger().info(f"deactivated at step {self.step_index} (t = {self.plant.t:.6g} s): valves to "
@@ -218,12 +223,12 @@ class PlantNode(ManagedNode):
     def hold(self, executor) -> bool:
         """While :attr:`holding`: serve callbacks (the parameter and lifecycle services resume it),
         nothing else. False if the node is shut down meanwhile."""
-        if self.paused and self.active:
-            self.get_logger().info(f"paused at step {self.step_index}: set paused false to go on")
+        self._tell_paused()
         while self.holding:
             executor.spin_once(timeout_sec=0.05)
             if not rclpy.ok(context=self.context):
                 return False
+        self._told = False
         return True
 
     # -- input ------------------------------------------------------------------------------------
