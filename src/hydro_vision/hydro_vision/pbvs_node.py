@@ -3,7 +3,11 @@
 PBVS").
 
 Subscribes ``camera/image_raw`` (rgb8), ``camera/depth/image_raw`` (32FC1), ``camera/camera_info``
-(its K, when received, replaces the config's) and ``joint_states``; a frame is the colour and depth
+(its K, when received, replaces the config's; its width × height the config's image size) and
+``joint_states``; every image is checked against the camera (size, encoding, data length, a stamp
+on a frame step at most two frames past the newest joint state; hydro_vision.servo.FrameParts): a
+bad one makes its frame a lost marker at once, with the reason in the log, and at most four
+incomplete frames are buffered; a frame is the colour and depth
 image of one stamp and the joint state of that stamp (the camera node renders from it), so the
 believed camera pose base_T_camera(q) (eq. 4) is the one of the instant the image was taken. The
 target position (ArUco centre, depth + pixel ray, eq. 5–7) goes to the planner (``planner``:
@@ -29,7 +33,6 @@ plant's steps per second), ``mode`` (lockstep | realtime), ``frame_timeout`` (s)
 """
 from __future__ import annotations
 
-import numpy as np
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64MultiArray
@@ -55,7 +58,7 @@ class PbvsNode(ManagedNode):
         self.mode = declare(self, "mode", "lockstep", "lockstep | realtime (start only)", check=one_of("lockstep", "realtime"))
         timeout = declare(self, "frame_timeout", 30.0, "wall s: a frame neither seen nor announced after the plant "
                           "reached its step is lost (lockstep; start only)", check=as_float(0.0))
-        self.servo, self.parts = VisualServo(config, planner, self.rate), FrameParts(self.rate)
+        self.servo = VisualServo(config, planner, self.rate)
         self.names, every = list(self.servo.robot.joint_names), self.servo.every
         self.host = StepHost(self, values=self.servo.stats)
         self.out = ReferenceOutput(self.health, self.names, 1.0 / self.rate)
@@ -75,14 +78,14 @@ class PbvsNode(ManagedNode):
 
     def _on_info(self, msg):
         try:
-            if self.servo.set_intrinsics(msg.k):
-                self.get_logger().info(f"camera_info: K = {np.reshape(msg.k, (3, 3)).tolist()}")
+            if (news := self.servo.camera_info(msg)) is not None:
+                self.get_logger().info(news)
         except ValueError as exc:
             self.health.count("camera_info rejected", str(exc))
 
     def _on_part(self, topic, msg):
         try:
-            frame = self.parts.take(topic, msg)
+            frame = self.servo.parts.take(topic, msg)
         except ValueError as exc:
             return self.health.count(f"{topic} rejected", str(exc))
         if frame is not None:
