@@ -5,6 +5,7 @@ format (``/node: {ros__parameters: {…}}``, dotted names nested) that ``ros2 pa
 as YAML, as ``ros2 param set`` does, and prints the node's reason when it refuses."""
 from __future__ import annotations
 
+import difflib
 import sys
 
 import rclpy
@@ -46,6 +47,15 @@ def nested(params: dict) -> dict:
     return out
 
 
+def _unknown(node, client, target, args) -> int:
+    """The answer to a get/describe of a name the node does not declare: one line, the nearest names."""
+    names = _wait(node, client.list_parameters(), args.timeout).result.names
+    near = difflib.get_close_matches(args.name, names, n=3)
+    also = f" (did you mean {', '.join(repr(n) for n in near)}?)" if near else " (hydro param list " + target + ")"
+    print(f"error: {target} has no parameter {args.name!r}{also}", file=sys.stderr)
+    return 1
+
+
 def cmd_param(args) -> int:
     rclpy.init()
     node = rclpy.create_node("hydro_param", start_parameter_services=False)
@@ -68,14 +78,20 @@ def cmd_param(args) -> int:
             print(yaml.safe_dump({target: {"ros__parameters": params}}, sort_keys=True), end="")
             return 0
         if args.verb == "get":
-            value = _wait(node, client.get_parameters([args.name]), args.timeout).values[0]
+            values = _wait(node, client.get_parameters([args.name]), args.timeout).values
+            if not values:                      # rclpy answers an undeclared name with no values
+                return _unknown(node, client, target, args)
+            value = values[0]
             if value.type == 0:
                 print(f"Parameter not set: {args.name}", file=sys.stderr)
                 return 1
             print(f"{_NAMES.get(value.type, 'value')} value is: {_value(value)}")
             return 0
         if args.verb == "describe":
-            desc = _wait(node, client.describe_parameters([args.name]), args.timeout).descriptors[0]
+            descriptors = _wait(node, client.describe_parameters([args.name]), args.timeout).descriptors
+            if not descriptors:
+                return _unknown(node, client, target, args)
+            desc = descriptors[0]
             print(f"Parameter name: {desc.name}\n  Type: {_NAMES.get(desc.type, 'not set')}\n"
                   f"  Description: {desc.description}\n  Read only: {desc.read_only}\n"
                   f"  Dynamic typing: {desc.dynamic_typing}")
@@ -86,10 +102,18 @@ def cmd_param(args) -> int:
             except yaml.YAMLError as exc:
                 print(f"error: cannot parse {args.value!r}: {exc}", file=sys.stderr)
                 return 2
-            result = _wait(node, client.set_parameters([Parameter(args.name, value=value)]), args.timeout).results[0]
+            try:
+                parameter = Parameter(args.name, value=value)
+            except TypeError:
+                print(f"error: {args.value!r} is not a parameter value (a number, string, boolean or a list "
+                      "of one of them)", file=sys.stderr)
+                return 2
+            result = _wait(node, client.set_parameters([parameter]), args.timeout).results[0]
             if result.successful:
                 print("Set parameter successful")
                 return 0
+            if "undeclared" in result.reason:   # rclpy's reason: 'Invalid access to undeclared parameter(s): []'
+                return _unknown(node, client, target, args)
             print(f"Setting parameter failed: {result.reason}", file=sys.stderr)
             return 1
         return 2

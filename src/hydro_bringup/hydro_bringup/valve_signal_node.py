@@ -17,7 +17,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 
 from hydro_common.layout import HYDRAULICS, VALVE_COMMAND, LayoutError
-from hydro_common.node import Health, array_message, run_node
+from hydro_common.node import Health, array_message, as_float, as_floats, declare, one_of, run_node
 
 
 def signal_value(kind, t, frequency, frequency_end=None, duration=1.0):
@@ -39,14 +39,19 @@ def signal_value(kind, t, frequency, frequency_end=None, duration=1.0):
 class ValveSignalNode(Node):
     def __init__(self):
         super().__init__("valve_signal")
-        self.kind = self.declare_parameter("signal", "sine").value
-        self.amplitude = np.atleast_1d(np.asarray(self.declare_parameter("amplitude", [1.0]).value, float))
-        self.offset = np.atleast_1d(np.asarray(self.declare_parameter("offset", [0.0]).value, float))
-        self.frequency = float(self.declare_parameter("frequency", 0.5).value)
-        self.frequency_end = float(self.declare_parameter("frequency_end", 5.0).value)
-        self.sweep = float(self.declare_parameter("duration", 10.0).value)
-        self.start_time = float(self.declare_parameter("start_time", 0.0).value)
-        signal_value(self.kind, 0.0, self.frequency)          # validates 'signal'
+        self.kind = declare(self, "signal", "sine", "step | sine | square | chirp (start only)",
+                            check=one_of("step", "sine", "square", "chirp"))
+        self.amplitude = np.array(declare(self, "amplitude", [1.0], "V, one per actuator or one for all (start only)",
+                                          check=as_floats(allow_empty=False)))
+        self.offset = np.array(declare(self, "offset", [0.0], "V, one per actuator or one for all (start only)",
+                                       check=as_floats(allow_empty=False)))
+        self.frequency = declare(self, "frequency", 0.5, "Hz; chirp: start frequency (start only)",
+                                 check=as_float(0.0, strict=False))
+        self.frequency_end = declare(self, "frequency_end", 5.0, "Hz, chirp end frequency (start only)",
+                                     check=as_float(0.0, strict=False))
+        self.sweep = declare(self, "duration", 10.0, "s, chirp sweep length (start only)", check=as_float(0.0))
+        self.start_time = declare(self, "start_time", 0.0, "s, the signal starts (start only)",
+                                  check=as_float(0.0, strict=False))
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self.health = Health(self)
         self.pub = self.health.publisher(Float64MultiArray, "valve_command", qos)
