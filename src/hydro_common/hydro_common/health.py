@@ -65,13 +65,21 @@ class CheckedPublisher:
         return self.publisher.wait_for_all_acked(timeout)
 
 
+OK, WARN, ERROR = (int.from_bytes(level, "little") if isinstance(level, bytes) else int(level)
+                   for level in (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR))
+LEVELS = {"debug": OK, "info": OK, "warning": WARN, "warn": WARN, "error": ERROR, "fatal": ERROR}
+
+
 class Health:
     """Counters of a node's rejected inputs and dropped outputs, a throttled log and ``/diagnostics``.
 
-    ``count(kind, reason)`` counts one event of ``kind`` (e.g. ``'valve_command rejected'``) and
+    ``count(kind, reason, level)`` counts one event of ``kind`` (e.g. ``'valve_command rejected'``) and
     logs ``<kind> (<n> in the last <s> s): <reason>`` at most once per ``interval`` s per kind; the
-    1 Hz ``/diagnostics`` message carries every kind's total, the level WARN while events arrive
-    (within the last 2 s) and OK otherwise, plus the node's own ``values()`` (e.g. overruns)."""
+    1 Hz ``/diagnostics`` message carries every kind's total, the level of the events of the last
+    2 s (``warning`` → WARN, ``error`` → ERROR; ``info`` raises none) and OK otherwise, plus the
+    node's own ``values()`` (e.g. overruns). ``condition(kind, reason, level)`` sets a standing
+    condition (a node waiting for its input, valves held neutral, a supervisor trip): logged once,
+    counted, and its level and reason on ``/diagnostics`` until ``condition(kind, None)`` clears it."""
 
     def __init__(self, node, interval: float = 1.0, values=None):
         self.node, self.interval = node, float(interval)
@@ -79,23 +87,62 @@ class Health:
         self._pending: dict[str, int] = {}
         self._last_log: dict[str, float] = {}
         self._last_event = -1e9
+        self._recent: dict[int, float] = {}          # diagnostic level → the newest event of that level
+        self.conditions: dict[str, tuple[int, str]] = {}    # kind → (level, reason) while it holds
         self._values = [values] if values is not None else []
         self.publishers: list[CheckedPublisher] = []
         self._diag = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
         node.create_timer(1.0, self.publish_diagnostics)
 
-    def count(self, kind: str, reason: str, level: str = "warning", always: bool = False) -> None:
-        """Count one event; ``always``: log this one too (a rare, user-made request such as a
-        rejected joint_trajectory, whose reason the user is waiting for)."""
+    def count(self, kind: str, reason: str, level: str = "warning", always: bool = False, log: bool = True) -> None:
+        """Count one event; ``level``: the log severity and the /diagnostics level it raises for 2 s
+        (``warning``: WARN, ``error``/``fatal``: ERROR, ``info``/``debug``: none); ``always``: log this
+        one too (a rare, user-made request such as a rejected joint_trajectory, whose reason the user
+        is waiting for); ``log`` False: count it only (a condition logged once when it began)."""
         now = time.monotonic()
         self.totals[kind] = self.totals.get(kind, 0) + 1
         self._pending[kind] = self._pending.get(kind, 0) + 1
-        self._last_event = now
+        if LEVELS.get(level, WARN) > OK:
+            self._last_event = now
+            self._recent[LEVELS.get(level, WARN)] = now
+        if not log:
+            self._pending.pop(kind, None)
+            return
         if always or now - self._last_log.get(kind, -1e9) >= self.interval:
             n, since = self._pending.pop(kind), now - self._last_log.get(kind, now)
             what = f"{kind}: {reason}" if n == 1 else f"{kind} ({n} in the last {since:.1f} s): {reason}"
             getattr(self.node.get_logger(), level)(what)
             self._last_log[kind] = now
+
+    def condition(self, kind: str, reason: str | None, level: str = "warning", cleared: str | None = None) -> None:
+        """Set (``reason``) or clear (None) the standing condition ``kind``: set, it is logged once at
+        ``level`` and counted, and /diagnostics shows that level and the reason for as long as it
+        holds (a changed reason replaces the shown one without a new line); cleared, ``cleared`` (if
+        given) is logged at info. Its total counts how often it began."""
+        held = kind in self.conditions
+        if reason is None:
+            if held:
+                del self.conditions[kind]
+                self._recent[WARN] = time.monotonic()       # seen at WARN at least once after it ends
+                if cleared:
+                    self.node.get_logger().info(cleared)
+            return
+        self.conditions[kind] = (LEVELS.get(level, WARN), reason)
+        if not held:
+            self.count(kind, reason, level, log=False)
+            getattr(self.node.get_logger(), level)(reason)
+
+    def level(self) -> tuple[int, str]:
+        """(the /diagnostics level now, its message): the highest standing condition, else the
+        highest level of the events of the last 2 s, else OK."""
+        now = time.monotonic()
+        if self.conditions:
+            level = max(lv for lv, _ in self.conditions.values())
+            return level, "; ".join(reason for lv, reason in self.conditions.values() if lv == level)
+        recent = [lv for lv, when in self._recent.items() if now - when < 2.0]
+        if recent:
+            return max(recent), "rejecting data"
+        return OK, "ok"
 
     def publisher(self, msg_type, topic: str, qos, allow_nan: bool = False) -> CheckedPublisher:
         """A publisher that drops non-finite messages; ``allow_nan``: NaN passes (a layout's
@@ -110,9 +157,8 @@ class Health:
         status = DiagnosticStatus()
         status.name = self.node.get_fully_qualified_name()
         status.hardware_id = "hydro"
-        recent = time.monotonic() - self._last_event < 2.0
-        status.level = DiagnosticStatus.WARN if recent else DiagnosticStatus.OK
-        status.message = "rejecting data" if recent else "ok"
+        level, status.message = self.level()
+        status.level = bytes([level])
         extra = {key: value for values in self._values for key, value in values().items()}
         sent = {f"{p.topic} published": p.published for p in self.publishers}
         status.values = [KeyValue(key=k, value=str(v)) for k, v in {**self.totals, **sent, **extra}.items()]
