@@ -6,6 +6,12 @@ stale inputs, repeated states) are on ``/diagnostics`` too.
 
 A ``read(msg) -> (step, t, value)`` raises ValueError (LayoutError, StepError, …) with the reason for
 a message it refuses. :func:`stamp_step` turns a header stamp into the plant step it must be.
+
+A wall-clock watchdog says what an active node waits for: no clock message for ``WAIT`` s
+(``waiting for hydraulics/state: none for 2 s (is the plant running?)``), or, lockstep, no step
+computed for ``WAIT`` s while the step due lacks an input (``waiting for reference of step 812: none
+for 2 s (is its publisher running?)``) — one warning line when the wait begins, one info line when
+it ends, and the wait on ``/diagnostics`` (WARN, its reason) while it lasts.
 """
 from __future__ import annotations
 
@@ -21,6 +27,8 @@ from .health import Health
 from .layout import REFERENCE
 from .node import array_message, output_qos, time_stamp
 from .steps import Emit, Port, StepCore, StepError, stamp_step, step_of  # noqa: F401  (stamp_step: for the nodes)
+
+WAIT = 2.0      # wall s without the clock (or a computed step) before a node says what it waits for
 
 
 def raw_stamp_step(raw: bytes, rate: float) -> tuple[int, float]:
@@ -70,6 +78,9 @@ class StepHost:
         self.callbacks: dict = {}                # topic → the subscription's callback
         self.active = True                       # a managed node's host is active only while the node is
         self.health.add_values(lambda: dict(self.core.counts) if self.core is not None else {})
+        self._last_clock = time.monotonic()      # the newest clock message (or the activation)
+        self._clock_step = None                  # its step (None: none yet)
+        self._wait_start = None                  # lockstep: computed_at when a wait for inputs began
 
     def clock(self, msg_type, topic: str, read, raw: bool = False, **options) -> "StepHost":
         self._specs.insert(0, (Port(topic, **options), msg_type, read, raw))
@@ -103,6 +114,7 @@ class StepHost:
             self.core.restart()
             if self.core.on_stale is not None:
                 self.core.on_stale()
+        self._last_clock = time.monotonic()
         self.active = True
 
     def deactivate(self) -> None:
@@ -124,16 +136,53 @@ class StepHost:
             self.node.create_subscription(msg_type, port.name, self.callbacks[port.name], qos, raw=raw)
         if any(spec[0].timeout for spec in self._specs):
             self.node.create_timer(0.05, lambda: self.active and self._send(self.core.expire(time.monotonic())))
+        self._last_clock = time.monotonic()
+        self.node.create_timer(0.5, self._watch)
         return self.core
+
+    def _watch(self) -> None:
+        """The wall-clock watchdog (module docstring): say once what the node waits for, and when
+        the wait ends."""
+        clock, now = self._specs[0][0].name, time.monotonic()
+        waits = self.health.conditions
+        if not self.active or self.core is None:
+            for kind in (f"waiting for {clock}", "waiting for inputs"):
+                self.health.condition(kind, None)
+            self._wait_start = None
+            return
+        silent = now - self._last_clock
+        if silent >= WAIT:
+            what = "none yet" if self._clock_step is None else f"none since step {self._clock_step}"
+            self.health.condition(f"waiting for {clock}", f"waiting for {clock}: {what} for {silent:.0f} s "
+                                  "(is the plant running?)")
+            return
+        wait = self.core.waiting(now)
+        if wait is not None and wait[2] >= WAIT:
+            step, ports, since = wait
+            self._wait_start = self.core.computed_at if self._wait_start is None else self._wait_start
+            self.health.condition("waiting for inputs", f"waiting for {', '.join(ports)} of step {step}: none for "
+                                  f"{since:.0f} s (is {'its' if len(ports) == 1 else 'their'} publisher running?)")
+        elif "waiting for inputs" in waits:
+            gap = (self.core.computed_at or now) - (self._wait_start or now)
+            self.health.condition("waiting for inputs", None, cleared=f"inputs again: step {self.core.next - 1} "
+                                  f"computed after {gap:.1f} s")
+            self._wait_start = None
 
     def _callback(self, name: str, read):
         clock = self._specs[0][0].name
+        waiting = f"waiting for {clock}"
         def on_message(msg):
             try:
                 step, t, value = read(msg)                  # its reason: LayoutError, StepError, …
             except ValueError as exc:
                 self.health.count(f"{name} rejected", str(exc))
                 return
+            if name == clock:
+                now = time.monotonic()
+                if waiting in self.health.conditions:
+                    self.health.condition(waiting, None, cleared=f"{clock} again after {now - self._last_clock:.1f} s "
+                                          f"(step {step})")
+                self._last_clock, self._clock_step = now, step
             if not self.active:
                 if name == clock and self.core.neutral is not None:     # inactive: valves to neutral
                     self._send([Emit(step + self.core.lead, t, self.core.neutral)])

@@ -31,6 +31,14 @@ streams (references, feedforwards, images) — and answers with an output stampe
   ``max_age`` (s of simulation time, against the state's time) makes the output ``neutral`` (and
   calls ``on_stale``) instead; a ``same_step`` port (joint_states beside hydraulics/state) must have
   the state's own step;
+* **a new plant run**: the same plant never goes back (DDS delivers one writer's states in order, a
+  repeated state has the newest step), so a state of a step below the newest is a restarted plant:
+  the core starts afresh there (:meth:`StepCore.restart`, ``on_stale`` resets the law, ``start`` runs
+  again: a source's plan begins at the new state), counted and reported as ``new plant run``. The
+  inputs of the new run that came before its first state (a reference source that saw it first)
+  are kept for it (lockstep: those more than a few steps below the step due);
+* :meth:`StepCore.waiting` says what a lockstep core waits for (the ports of the step due, and
+  since when nothing was computed), for the binding's watchdog to log;
 * every problem is counted by kind (:attr:`StepCore.counts`) and passed to ``report(kind, reason)``
   (the rclpy binding logs it, throttled, and puts the counts on ``/diagnostics``).
 
@@ -46,7 +54,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, NamedTuple
 
 LOCKSTEP, REALTIME = "lockstep", "realtime"
-PROBLEMS = ("late", "ahead of the buffer", "skipped", "timeout", "stale")
+PROBLEMS = ("late", "ahead of the buffer", "skipped", "timeout", "stale", "new plant run")
 
 
 class StepError(ValueError):
@@ -157,6 +165,8 @@ class StepCore:
         self._since: dict[int, float] = {}      # step → wall time the clock reached it (timeouts)
         self._first: list[Emit] = []            # start outputs waiting for the first computed step
         self._fate: dict[int, str] = {}         # lockstep: what became of the recent steps (computed, …)
+        self._early: dict[str, dict[int, _Slot]] = {name: {} for name in self._by_name}   # a new run's, maybe
+        self.computed_at: float | None = None    # wall time (offer's now) of the last step computed
 
     # -- inputs ---------------------------------------------------------------------------------------
     def offer(self, name: str, step: int, t: float, value, now: float = 0.0) -> list[Emit]:
@@ -190,6 +200,14 @@ class StepCore:
         base = self.next if self.mode == LOCKSTEP and self.next is not None else max(self.newest, 0)
         if self.mode == LOCKSTEP and self.next is not None and step < self.next:
             fate = self._fate.get(step)
+            if step < self.next - self._margin():         # far below: maybe a restarted plant's run
+                early = self._early[port.name]
+                early[step] = _Slot(t, value)
+                if len(early) > self.buffer:
+                    del early[next(iter(early))]          # the oldest kept
+                if fate is None or fate == "computed":     # kept for a new run, else a copy: no problem
+                    self.counts["duplicate" if fate else "before this run"] += 1
+                    return
             if step % self.decimation or step % port.every:
                 self.counts["not needed"] += 1       # a step that never uses this port (between compute steps)
             elif fate == "computed":
@@ -211,8 +229,41 @@ class StepCore:
             del slots[min(slots)]
 
     # -- the clock ------------------------------------------------------------------------------------
+    def _margin(self) -> int:
+        """Steps below the newest within which an input or state still belongs to the current run
+        (re-sent copies of the recent steps); further below: possibly a new run's."""
+        return 2 * (self.lead + self.decimation + self._ahead) + 2
+
+    def _new_run(self, step: int) -> None:
+        """A state below the newest: the plant was restarted. Start afresh (inputs, outputs, the
+        law through ``on_stale``), keeping what came early for the new run."""
+        previous, early = self.newest, self._early
+        self.restart()
+        for name, slots in early.items():
+            self._inputs[name].update((k, v) for k, v in slots.items() if k >= step)
+        if self.on_stale is not None:
+            self.on_stale()
+        self._problem("new plant run", f"{self.clock.name} went back from step {previous} to step {step}: "
+                      "the plant was restarted; starting afresh from its new state")
+
+    def waiting(self, now: float):
+        """Lockstep, started: (step, names of the ports it still needs, seconds since the last step
+        was computed or the core began) while the step due awaits an input other than the clock's
+        state, else None."""
+        if self.mode != LOCKSTEP or self.next is None or self.next > self.newest + self._ahead:
+            return None
+        j = self.next
+        if j % self.decimation:
+            return None
+        missing = [p.name for p in self.ports if j % p.every == 0 and j not in self._inputs[p.name]]
+        if not missing:
+            return None
+        return j, missing, now - (self.computed_at if self.computed_at is not None else now)
+
     def _on_clock(self, step: int, t: float, value, now: float) -> list[Emit]:
         out: list[Emit] = []
+        if self.next is not None and step < self.newest:
+            self._new_run(step)
         if self.next is not None and step <= self.newest:
             self.counts["repeated state"] += 1
             if self.mode == REALTIME:
@@ -223,15 +274,16 @@ class StepCore:
         self.newest = step
         self._inputs[self.clock.name][step] = _Slot(t, value)
         if self.next is None:
-            out += self._begin(step, t, value)
+            out += self._begin(step, t, value, now)
         if self.mode == REALTIME:
             return out + self._realtime(step)
         self._since.setdefault(step, now)
         return out + self._advance(now)
 
-    def _begin(self, step: int, t: float, value) -> list[Emit]:
+    def _begin(self, step: int, t: float, value, now: float = 0.0) -> list[Emit]:
         """The first state: drop inputs of earlier steps, and send the source's first outputs."""
         self.next = step
+        self.computed_at = now
         for slots in self._inputs.values() if self.mode == LOCKSTEP else ():     # realtime: the newest stays
             for k in [k for k in slots if k < step]:
                 del slots[k]
@@ -295,7 +347,7 @@ class StepCore:
             self._fate[j] = "given up"
         t = clock.t if clock is not None else j * self.dt
         value = self.compute(j, t, inputs)
-        self.held = value
+        self.held, self.computed_at = value, now
         return None if value is None else Emit(j + self.lead, self._time(j + self.lead), value)
 
     def _held(self, j: int):

@@ -19,6 +19,7 @@ class ReferenceSource:
 
     def __init__(self, reference, names, limits, dt: float):
         self.reference, self.names, self.limits, self.dt = reference, list(names), limits, float(dt)
+        self._source = reference                # the built-in source, unshifted (restart)
         self._previous, self._switch = None, 0.0
         self.held: str | None = None
         self.held_at: float | None = None
@@ -32,6 +33,12 @@ class ReferenceSource:
     def shift(self, t0: float) -> None:
         source = self.reference
         self.reference = lambda t: source(t - t0)
+
+    def restart(self) -> None:
+        """Back to the built-in source, unshifted, no trajectory accepted, no hold: as a source made
+        now (a new plant run, an activation — the node then answers as one started then would)."""
+        self.reference, self._previous, self._switch = self._source, None, 0.0
+        self.held = self.held_at = self._news = None
 
     def _at(self, t: float) -> np.ndarray:
         """The reference at t: the source's, or the one before the last switch for an earlier t."""

@@ -85,7 +85,7 @@ class TrajectoryNode(ManagedNode):
         self.action = FollowJointTrajectoryServer(self, self.source, self.out, self.dt)   # + joint_trajectory, controller_state
         self.host.clock(Float64MultiArray, "hydraulics/state", lambda m: (*HYDRAULICS.read(m).stamp, None))
         self.core = self.host.start(self.out.publish, compute=lambda step, t, _: self.rows(step + 1),
-                                    start=self._start, mode=self.mode, lead=1, dt=self.dt)
+                                    start=self._start, mode=self.mode, lead=1, dt=self.dt, on_stale=self._fresh)
         self.get_logger().info(f"{robot}: trajectory {name}, {len(self.source.names)} joints, {self.mode}")
 
     def _start(self, step, t, _):
@@ -93,6 +93,11 @@ class TrajectoryNode(ManagedNode):
             self.source.shift(step * self.dt)
             self.get_logger().info(f"following the plant from step {step} (t = {step * self.dt:.6g} s)")
         return [self.rows(step)]
+
+    def _fresh(self):           # activated, or a new plant run: start as a node started now would
+        self.action.stop("the plant was restarted" if self.active else "the node was activated")
+        self.source.restart()
+        self.out.last_step = -1
 
     def deactivated(self):
         self.action.stop("the node was deactivated")
