@@ -113,7 +113,7 @@ def test_the_loop_is_driven_through_the_lifecycle_services(loop, ros):
 
     # shutdown: the controller process ends with 0 (then the plant waits: its lockstep_timeout)
     assert controller.set(Transition.TRANSITION_ACTIVE_SHUTDOWN)
-    assert procs["controller"].wait_exit(30) == 0
+    assert procs["controller"].wait_exit(30) == 0, procs["controller"].log()[-3000:]
     assert "Traceback" not in procs["controller"].log()
 
 

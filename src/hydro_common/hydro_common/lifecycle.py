@@ -19,6 +19,8 @@ read the parameters, load the model, calibrate, create publishers, subscriptions
 """
 from __future__ import annotations
 
+import difflib
+
 import rclpy.exceptions
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 
@@ -71,7 +73,11 @@ class ManagedNode(LifecycleNode):
         self._created = self._entities()
         try:
             self.configure()
+            self._check_overrides()
         except Exception as exc:            # ModelError, LayoutError, … name the bad key; another: a defect
+            if not self.context.ok():       # Ctrl-C / SIGTERM during a configure (hydro launch's): no error
+                self._release()
+                return FAILURE
             self.last_error = str(exc) if isinstance(exc, EXPECTED) else f"{type(exc).__name__}: {exc}"
             self.get_logger().error(f"cannot start: {self.last_error}" if self._starting
                                     else f"configure failed: {self.last_error}")
@@ -114,6 +120,20 @@ class ManagedNode(LifecycleNode):
         self.active = False
         self._release()
         return SUCCESS                      # back to unconfigured
+
+    def _check_overrides(self) -> None:
+        """A value given at start (``-p``, a params file) for a parameter the node does not have is
+        refused when it is in one of the node's groups (``gains.Kd`` beside ``gains.Kp``: a typo that
+        would otherwise run the default gain silently) and logged otherwise (a shared ``/**`` file may
+        hold other nodes' parameters, which ROS nodes ignore)."""
+        declared = set(self._parameters)
+        groups = {name.split(".", 1)[0] for name in declared if "." in name}
+        for name in sorted(set(self._parameter_overrides) - declared):
+            near = difflib.get_close_matches(name, sorted(declared), n=1)
+            hint = f" (did you mean '{near[0]}'?)" if near else ""
+            if "." in name and name.split(".", 1)[0] in groups:
+                raise ValueError(f"parameter '{name}' given, but this node has no such parameter{hint}")
+            self.get_logger().warning(f"parameter '{name}' given, but this node has no such parameter{hint}: ignored")
 
     # -- entities -------------------------------------------------------------------------------------
     def _entities(self) -> dict:
