@@ -61,6 +61,7 @@ from .disturbances import DISTURBANCES, make_disturbance
 from .limits import plant_limits
 from .mismatch import machine_description, named_sets
 from .plant import load_plant
+from .plant_watch import PlantWatch, rate_line
 from .sensors import Machine, sensor_names
 from .schedule import DeadlineSchedule
 
@@ -126,6 +127,9 @@ class PlantNode(ManagedNode):
                                                    "sim-vs-wall drift ms": f"{1e3 * self.drift:.3f}",
                                                    "valve_command superseded": self.superseded,
                                                    "step": self.step_index})
+        self.watch = PlantWatch(self.health)       # neutral valves, waits, overruns → /diagnostics
+        if self.mode == "realtime":
+            self.create_timer(1.0, lambda: self.watch.sample(self.step_index, self.overruns, self.skipped))
         self.pub_js = self.health.publisher(JointState, "joint_states", reliable)
         self.pub_hs = self.health.publisher(Float64MultiArray, "hydraulics/state", reliable, allow_nan=True)
         self.pub_clock = self.create_publisher(Clock, "clock", reliable) if self.mode == "lockstep" else None
@@ -301,10 +305,9 @@ class PlantNode(ManagedNode):
         self.read_commands(newest_only=True)
         stale = (self.command_time is None or time.monotonic() - self.command_time > self.watchdog
                  or self.plant.t - self.command_stamp > self.watchdog + 1e-9)
-        if stale and self.machine.commanded:
-            self.machine.neutral()
-            self.get_logger().warning("valve command older than the watchdog: valves to neutral",
-                                      throttle_duration_sec=1.0)
+        if stale:
+            age = None if self.command_time is None else time.monotonic() - self.command_time
+            self.watch.stale(self.machine, age, self.watchdog)
         self.advance()
         self.publish_state()
 
@@ -340,12 +343,12 @@ class PlantNode(ManagedNode):
                 if time.monotonic() > republish:       # a late joiner, or a message lost in discovery
                     self.publish_state()
                     republish = time.monotonic() + 0.5
+                    self.watch.waiting(self.step_index, republish - 0.5 - (deadline - self.lockstep_timeout))
             started = True
+            self.watch.waiting(self.step_index, None)
             if self.command_step != self.step_index:
                 self.machine.neutral()
-                self.get_logger().warning(f"no command for step {self.step_index} within "
-                                          f"{self.lockstep_timeout:g} s: stepping with neutral valves",
-                                          throttle_duration_sec=5.0)
+                self.watch.timed_out(self.step_index, self.lockstep_timeout)
             self.advance()
             self.publish_state()
             if walls is not None:
@@ -357,23 +360,11 @@ class PlantNode(ManagedNode):
                 return
 
     def _log_rate(self, walls, lateness=None):
-        """The loop's achieved rate (lockstep or realtime) over the last 90 % of a ``max_steps`` run (the first
-        10 %: discovery, start-up, the nodes' first-call compilation), measured here so that no
-        extra subscriber loads the loop it measures. CLOCK_MONOTONIC times, comparable across
-        processes (bench/bench_closed_loop_dds.py reads this line)."""
-        first = max(1, self.max_steps // 10)
-        w = walls[first:]
-        period = np.diff(w)
-        if len(period) < 2:
-            return
-        self.get_logger().info(
-            f"{self.mode} rate: {len(period)} steps in {w[-1] - w[0]:.3f} s wall = {len(period) / (w[-1] - w[0]):.1f} "
-            f"steps/s (steps {first}–{self.max_steps}, monotonic {w[0]:.6f} … {w[-1]:.6f}); step period median "
-            f"{1e6 * np.median(period):.0f} µs, p99 {1e6 * np.percentile(period, 99):.0f} µs, max "
-            f"{1e3 * period.max():.1f} ms"
-            + (f"; start after the deadline median {1e6 * np.nanmedian(lateness[first:]):.0f} µs, p99 "
-               f"{1e6 * np.nanpercentile(lateness[first:], 99):.0f} µs, sim-vs-wall drift {1e3 * self.drift:.3f} ms, "
-               f"{self.overruns} overruns, {self.skipped} skipped" if lateness is not None else ""))
+        """The loop's achieved rate, measured here so that no extra subscriber loads the loop it
+        measures (hydro_sim.plant_watch.rate_line)."""
+        line = rate_line(self.mode, walls, self.max_steps, self.drift, self.overruns, self.skipped, lateness)
+        if line is not None:
+            self.get_logger().info(line)
 
     def drain(self, timeout: float = 1.0):
         """Before a ``max_steps`` exit: keep the writers alive until every reliable reader has
@@ -393,11 +384,11 @@ def run_realtime(node: PlantNode, executor) -> None:
     timer, whose lateness accumulates), serving callbacks in between; late steps catch up back to
     back up to MAX_CATCHUP, a larger backlog is dropped (skipped). Overruns, skipped steps and the
     sim-vs-wall drift are on /diagnostics; a ``max_steps`` run logs its rate line."""
+    if not node.hold(executor):                      # (unconfigured under hydro launch: no rate yet)
+        return
     period = 1.0 / node.rate
     walls = np.full(node.max_steps + 1, np.nan) if node.max_steps else None
     lateness = np.full(node.max_steps + 1, np.nan) if node.max_steps else None
-    if not node.hold(executor):
-        return
     node._realtime_tick()                             # the first step loads the kernels: not scheduled
     schedule = DeadlineSchedule(period, time.monotonic(), MAX_CATCHUP)
     last_spin = time.monotonic()
