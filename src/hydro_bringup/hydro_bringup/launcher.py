@@ -117,7 +117,9 @@ class Process:
     def stop(self, timeout=5.0):
         if self.proc.poll() is None:
             try:
-                os.killpg(self.proc.pid, signal.SIGINT)
+                # SIGTERM, not SIGINT: a node still importing (pinocchio, scipy: seconds) ends without a
+                # KeyboardInterrupt traceback; once rclpy is up its handler stops it as Ctrl-C does
+                os.killpg(self.proc.pid, signal.SIGTERM)
                 self.proc.wait(timeout)
             except subprocess.TimeoutExpired:
                 os.killpg(self.proc.pid, signal.SIGKILL)

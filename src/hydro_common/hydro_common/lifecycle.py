@@ -25,6 +25,7 @@ import rclpy.exceptions
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 
 from .checks import as_bool
+from .node import guard_callbacks
 from .parameters import declare
 
 SUCCESS, FAILURE, ERROR = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE, TransitionCallbackReturn.ERROR
@@ -85,6 +86,7 @@ class ManagedNode(LifecycleNode):
             return FAILURE
         if self.host is not None:
             self.host.active = False
+        guard_callbacks(self)               # its new callbacks end quietly when a Ctrl-C lands in them
         return SUCCESS
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:

@@ -12,7 +12,9 @@
 from __future__ import annotations
 
 import os
+import signal
 import sys
+import threading
 
 import rclpy
 import rclpy.exceptions
@@ -68,6 +70,8 @@ def spin_node(node, loop=None, kind: str | None = None) -> int:
     callbacks on these machines; a bounded spin_once loop does not.)"""
     executor = make_executor(node.context, kind)
     executor.add_node(node)
+    guard_callbacks(node)
+    _SPINNING.append(node)
     try:
         if loop is not None:
             return loop(executor) or 0
@@ -77,8 +81,54 @@ def spin_node(node, loop=None, kind: str | None = None) -> int:
         if rclpy.ok(context=node.context):
             raise
     finally:
+        _SPINNING.remove(node)
         executor.shutdown()
     return 0
+
+
+#: the nodes spin_node spins now: a Ctrl-C meanwhile raises no KeyboardInterrupt (rclpy's own
+#: signal handler shuts the context down, and every loop ends at its rclpy.ok check)
+_SPINNING: list = []
+
+
+def _on_sigint(signum, frame):
+    """SIGINT while a node spins: nothing here — rclpy's handler (installed by rclpy.init over this
+    one, which it calls) shuts the context down. A KeyboardInterrupt raised inside a callback that
+    the EventsExecutor runs is logged as ``[FATAL] Exception in 'subscriptions' callback`` with its
+    stack, on 10 of 24 stops; outside spin_node (start-up, configure) Ctrl-C interrupts as usual."""
+    if not _SPINNING:
+        raise KeyboardInterrupt
+
+
+def guard_callbacks(node) -> None:
+    """Wrap every subscription, timer and service callback of ``node`` so that an exception raised
+    while its context goes down ends the callback quietly (Ctrl-C / SIGTERM: rclpy's signal handler
+    shuts the context down from its own thread while a callback runs here, and the next rcl call in
+    it raises — the lifecycle state machine's transition publish, a publisher, a log to rosout —
+    which the EventsExecutor logs as ``[FATAL] Exception in '…' callback`` with its stack). While
+    the context is up, an exception propagates as before. Idempotent: call it again for the
+    entities created later (a managed node's configure)."""
+    services = set(node.services)
+    for entity in (*node.subscriptions, *node.timers, *services):
+        callback = entity.callback
+        if callback is None or getattr(callback, "hydro_guarded", False):
+            continue
+        kind = getattr(entity, "_callback_type", None)      # a subscription's: message (and info)
+        entity.callback = _guarded(node.context, callback, entity in services)
+        if kind is not None:
+            entity._callback_type = kind
+
+
+def _guarded(context, callback, service: bool):
+    def guarded(*args):
+        try:
+            return callback(*args)
+        except Exception:
+            if context.ok():
+                raise
+            return args[1] if service else None      # a service: its (empty) response
+    guarded.hydro_guarded = True
+    return guarded
 
 
 def use_dds_profile(name: str = "fastdds.xml") -> None:
@@ -99,6 +149,8 @@ def run_node(factory, name: str, args=None, spin=None) -> int:
     """Build ``factory()`` and spin it (``spin(node)``, default :func:`spin_node`); return the exit code.
     A managed node (:class:`hydro_common.lifecycle.ManagedNode`) with ``autostart`` is configured and
     activated first; a failed configure is exit 2."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, _on_sigint)      # before rclpy.init, which chains to it
     try:
         rclpy.init(args=args)
     except Exception as exc:       # rcl rejects the command line (e.g. an unreadable --params-file)
