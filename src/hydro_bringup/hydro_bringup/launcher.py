@@ -84,6 +84,18 @@ def node_command(node: dict, namespace: str | None, params_file: Path | None) ->
     return cmd
 
 
+def exit_reason(code: int) -> str:
+    """How a process ended, from its return code: ``exited with code 1``, or for a negative code (the
+    signal that ended it, as subprocess reports) ``killed by SIGKILL`` (an OOM killer, a kill -9)."""
+    if code >= 0:
+        return f"exited with code {code}"
+    try:
+        name = signal.Signals(-code).name
+    except ValueError:
+        name = f"signal {-code}"
+    return f"killed by {name}"
+
+
 def terminate_cleanly() -> None:
     """SIGTERM (``timeout``, a CI runner) raises SystemExit in the main thread, so the ``finally``
     blocks that stop the node processes run: they are in their own sessions and would otherwise be
@@ -342,7 +354,7 @@ def launch(scenario: dict, duration: float | None = None, record: str | None = N
                 node, proc = dead[0]
                 if node.get("required", True):
                     rc = proc.proc.returncode
-                    stop_reason = f"required node {node['name']} exited with code {rc}"
+                    stop_reason = f"required node {node['name']} {exit_reason(rc)}"
                     if rc != 0:
                         code = rc if rc > 0 else 1
                         print(f"\n[hydro] {stop_reason}; its last log lines:", file=sys.stderr)
