@@ -25,10 +25,30 @@ def box_limits(names, lower, upper) -> Callable:
     return check
 
 
+_NEAR = 1e-9        # m: far more than the rounding of leg_lengths' batch form, far less than any stroke
+
+
+def leg_lengths(platform, poses) -> np.ndarray:
+    """(m, 3) leg lengths of m poses (z, α, β) of a Platform3 — its leg_lengths (l_i = ‖(0, 0, z) +
+    R_y(β)·R_x(α)·ᴾa_i − b_i‖) over all poses at once (equal to rounding)."""
+    z, alpha, beta = np.asarray(poses, float).T
+    ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
+    out = np.empty((len(z), 3))
+    p_a, b = np.asarray(platform.p_a, float), np.asarray(platform.b, float)
+    for i, ((px, py, pz), (bx, by, bz)) in enumerate(zip(p_a, b)):
+        x = cb * px + sb * (sa * py + ca * pz) - bx
+        y = ca * py - sa * pz - by
+        h = cb * (sa * py + ca * pz) - sb * px + z - bz
+        out[:, i] = np.sqrt(x * x + y * y + h * h)
+    return out
+
+
 def plant_limits(plant) -> Callable | None:
     """The position limits of a plant's model: a serial robot's URDF limits
     (robot.model.lowerPositionLimit / upperPositionLimit), the platform's leg-length range (every
-    pose's legs within [min_length, min_length + stroke]), a bench cylinder's stroke [0, stroke]."""
+    pose's legs within [min_length, min_length + stroke]), a bench cylinder's stroke [0, stroke].
+    Each checks all rows at once (a trajectory's path samples: 190 000 rows for 10 000 points) and
+    names the first row beyond a limit."""
     names = list(plant.joint_names)
     robot = getattr(plant, "robot", None)
     if robot is not None:
@@ -38,7 +58,12 @@ def plant_limits(plant) -> Callable | None:
         lo, hi = platform.min_length, platform.max_length
 
         def legs(q):
-            for pose in np.atleast_2d(q):
+            poses = np.atleast_2d(np.asarray(q, float))
+            # every pose at once; the poses within 1e-9 m of a bound (or beyond) then one by one with
+            # the platform's own leg_lengths, in order: the first bad one is the one a loop finds
+            length = leg_lengths(platform, poses)
+            near = np.flatnonzero(((length < lo + _NEAR) | (length > hi - _NEAR)).any(axis=1))
+            for pose in poses[near]:
                 length = platform.leg_lengths(pose, check=False)
                 bad = (length < lo - 1e-12) | (length > hi + 1e-12)
                 if np.any(bad):
