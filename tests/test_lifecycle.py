@@ -111,6 +111,8 @@ def test_the_loop_is_driven_through_the_lifecycle_services(loop, ros):
     assert spin_until(executor, lambda: max(states) > held + 200, 60), logs(procs)
     assert sorted(set(states)) == list(range(0, max(states) + 1))                # no step lost or repeated apart
 
+    assert "ahead of the buffer" not in procs["controller"].log()     # re-activated mid-run: no complaint (F3)
+
     # shutdown: the controller process ends with 0 (then the plant waits: its lockstep_timeout)
     assert controller.set(Transition.TRANSITION_ACTIVE_SHUTDOWN)
     assert procs["controller"].wait_exit(30) == 0, procs["controller"].log()[-3000:]

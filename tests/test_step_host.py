@@ -127,6 +127,20 @@ def test_inputs_far_ahead_are_refused_and_the_buffers_stay_bounded():
     assert len(core._inputs["reference"]) == 10
 
 
+def test_a_core_activated_in_a_running_loop_takes_the_inputs_that_come_before_its_first_state():
+    """A controller activated (or restarted) while the loop is at step 10⁵: the trajectory's reference
+    of that step may come before the plant's state; it is neither 'ahead' nor lost, and only the
+    newest `buffer` steps are kept until the first state."""
+    for core, calls in (controller(buffer=10), controller(buffer=10)):
+        core.restart()
+        for k in range(100_000, 100_020):
+            core.offer("reference", k, k * 1e-3, "r")
+        core.offer("feedforward", 100_019, 100.019, "ff")
+        assert len(core._inputs["reference"]) == 10 and not any(core.counts[p] for p in ("ahead of the buffer", "late"))
+        out = core.offer("state", 100_019, 100.019, "s")
+        assert calls == [100_019] and [e.step for e in out] == [100_019]
+
+
 def test_decimation_computes_every_nth_step_and_holds_the_command_between():
     core, calls = controller(decimation=3)
     out = []

@@ -215,7 +215,9 @@ class StepCore:
             else:                                    # its step was skipped or given up without it
                 self._problem("late", f"{port.name} of step {step} after that step was {fate or 'passed'}")
             return
-        if step > base + self.buffer and self.mode == LOCKSTEP:
+        if step > base + self.buffer and self.mode == LOCKSTEP and self.next is not None:
+            # (not started: no step to be ahead of — a node activated in a running loop sees the
+            # sources' inputs of step 10⁵ first; the newest are kept, below)
             self._problem("ahead of the buffer", f"{port.name} of step {step}, {step - base} steps ahead "
                           f"(buffer {self.buffer})")
             return
