@@ -158,6 +158,7 @@ def test_every_option_states_its_default_and_unit():
             if default is not None and default is not False and "".join(str(default).split()) not in flat:
                 missing.append(f"{name} (default {default!r}): {text.strip()}")
             numeric = action.type in (int, float) or getattr(action.type, "__name__", "") == "positive_float" \
+                or hasattr(action.type, "unit") \
                 or (isinstance(default, (int, float)) and not isinstance(default, bool))
             if numeric and not re.search(UNIT, " ".join(text.split())):
                 unitless.append(f"{name}: {text.strip()}")

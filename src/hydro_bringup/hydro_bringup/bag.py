@@ -67,9 +67,9 @@ def cmd_record(args) -> int:
         print("error: give topics or -a", file=sys.stderr)
         return 2
     storage = StoragePlugin.SQLITE3 if args.storage == "sqlite3" else StoragePlugin.MCAP
-    # Ctrl-C and SIGTERM end the recording, then what has already arrived is still written (rclpy's
+    # Ctrl-C and SIGTERM end the recording, then what had arrived by then is still written (rclpy's
     # own handler would shut the context down at once and lose the messages still queued: the
-    # last 0.1 s of a 1 kHz topic once, in CI); a second Ctrl-C stops at once
+    # last 0.1 s of a 1 kHz topic once, in CI), within DRAIN_BUDGET; a second Ctrl-C stops at once
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = Node("hydro_bag_record", start_parameter_services=False)
     stop = []
@@ -77,7 +77,7 @@ def cmd_record(args) -> int:
     def on_signal(*_):
         if stop:
             raise KeyboardInterrupt
-        stop.append(1)
+        stop.append(time.time_ns())          # the clock of the readers' received_timestamp
     signal.signal(signal.SIGTERM, on_signal)
     signal.signal(signal.SIGINT, on_signal)
     wanted = {node.resolve_topic_name(t) for t in args.topics}
@@ -127,7 +127,9 @@ def cmd_record(args) -> int:
                             matched.add(name)
                             print(f"matched {name}", flush=True)     # hydro launch waits for this
                 rclpy.spin_once(node, timeout_sec=0.02)
-            drain(node, counts)
+            for name, data in drain(subs, stop[0] if stop else None):
+                writer.write(connections[name], time.time_ns(), data)
+                counts[name] += 1
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
     node.destroy_node()
@@ -136,14 +138,27 @@ def cmd_record(args) -> int:
     return 0
 
 
-def drain(node, counts, quiet: float = 0.3, timeout: float = 10.0) -> None:
-    """Write what has arrived but not been taken yet: spin until no message came for ``quiet`` s."""
-    last, since = sum(counts.values()), time.monotonic()
-    end = since + timeout
-    while rclpy.ok() and time.monotonic() < end and time.monotonic() - since < quiet:
-        rclpy.spin_once(node, timeout_sec=0.02)
-        if (total := sum(counts.values())) != last:
-            last, since = total, time.monotonic()
+DRAIN_BUDGET = 0.3      # s after Ctrl-C for the messages that had arrived (the bag is closed within 0.5 s)
+
+
+def drain(subs: dict, stop_ns: int | None, budget: float = DRAIN_BUDGET):
+    """(topic, serialized message) of each message that had reached a reader by ``stop_ns`` (ns,
+    the system clock of the readers' received_timestamp; None: all waiting) but was not taken yet,
+    oldest first per topic — taken straight from the readers (µs each; one executor turn per message
+    cost ~0.5 ms) until the first one received later, for at most ``budget`` s. It used to spin until
+    the topics were silent for 0.3 s, which a running plant never is: 13.9 s for a 6 s recording."""
+    end = time.monotonic() + budget
+    for name, sub in subs.items():
+        while time.monotonic() < end:
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, True)
+            if taken is None:
+                break
+            data, info = taken
+            received = info.get("received_timestamp", 0) if isinstance(info, dict) else 0
+            if stop_ns is not None and received > stop_ns:
+                break                           # arrived after the Ctrl-C: this topic's backlog is written
+            yield name, bytes(data)
 
 
 def cmd_info(args) -> int:

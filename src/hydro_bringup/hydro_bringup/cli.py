@@ -19,16 +19,21 @@ from __future__ import annotations
 
 import argparse
 import inspect
+import os
 import sys
 from pathlib import Path
 
 import numpy as np
 import yaml
 
+from hydro_common.cli_args import quantity
 from hydro_common.errors import ModelError
 
 # Each command imports its own modules when it runs (``# deferred``), so that ``hydro topic list``
 # does not load pinocchio, the plants and viser, nor ``hydro view BAG`` rclpy.
+
+
+SECONDS = quantity("s", 0, 3600, open_lo=True)        # a wait: more than 0, at most an hour
 
 
 def positive_float(text: str) -> float:
@@ -85,10 +90,10 @@ def build_parser():
     p.add_argument("args", nargs=argparse.REMAINDER, help="passed on to the executable (e.g. --ros-args -p …)")
     p = command(sub, "launch", help="run a scenario's nodes as processes")
     p.add_argument("scenario", help="config/scenarios YAML")
-    p.add_argument("--duration", type=float, help="stop after this much time, s: simulation time from a lockstep "
+    p.add_argument("--duration", type=quantity("s", 0, 1e7), help="stop after this much time, s: simulation time from a lockstep "
                    "plant's clock, else wall time (default: the scenario's duration, or until Ctrl-C)")
     p.add_argument("--record", metavar="DIR", help="record all topics into this bag folder (default: no recording)")
-    p.add_argument("--domain-id", type=int, metavar="N",
+    p.add_argument("--domain-id", type=quantity("number", 0, 232, integer=True), metavar="N",
                    help="ROS_DOMAIN_ID, a number 0-232 (default: a private one)")
     p.add_argument("--log-dir", help="where the node logs go (default: results/logs/<scenario>-<time>)")
     p.add_argument("--quiet", action="store_true", help="do not echo node output")
@@ -101,31 +106,31 @@ def build_parser():
             p.add_argument("name", help="parameter name")
         if verb == "set":
             p.add_argument("value", help="YAML, as ros2 param set parses it")
-        p.add_argument("--timeout", type=float, default=5.0, help="wait this long for the node's answer, s")
+        p.add_argument("--timeout", type=SECONDS, default=5.0, help="wait this long for the node's answer, s")
     topic = command(sub, "topic", help="list, echo, hz, pub").add_subparsers(dest="verb", required=True)
     p = command(topic, "list")
     p.add_argument("-t", "--show-types", action="store_true", help="print each topic's type")
-    p.add_argument("--wait", type=float, default=2.5, help="discovery window, s")
+    p.add_argument("--wait", type=SECONDS, default=2.5, help="discovery window, s")
     p = command(topic, "echo")
     p.add_argument("topic")
     p.add_argument("--once", action="store_true", help="print the first message, then exit")
     p.add_argument("--field", help="print only this field (dotted path, e.g. position.0)")
-    p.add_argument("--timeout", type=float, default=10.0,
+    p.add_argument("--timeout", type=SECONDS, default=10.0,
                    help="wait this long, s, for the topic to appear and, with --once, for its first message "
                         "(counted from the start; none: exit 1 saying so)")
     p = command(topic, "hz")
     p.add_argument("topic")
-    p.add_argument("--window", type=int, default=1000, help="count of the last messages the rate is computed over")
-    p.add_argument("--count", type=int, default=0, help="stop after this number of messages (0: never)")
-    p.add_argument("--timeout", type=float, default=10.0, help="wait this long for the topic to appear, s")
+    p.add_argument("--window", type=quantity("count", 1, 1e7, integer=True), default=1000, help="count of the last messages the rate is computed over")
+    p.add_argument("--count", type=quantity("count", 0, integer=True), default=0, help="stop after this number of messages (0: never)")
+    p.add_argument("--timeout", type=SECONDS, default=10.0, help="wait this long for the topic to appear, s")
     p = command(topic, "pub")
     p.add_argument("topic")
     p.add_argument("type", help="e.g. std_msgs/msg/Float64MultiArray")
     p.add_argument("values", nargs="?", default="{}", help="YAML, e.g. \"{data: [1.0, 2.0]}\"")
     p.add_argument("--once", action="store_true", help="publish one message, then exit")
-    p.add_argument("--times", type=int, default=0, help="publish this number of messages, then exit (0: until Ctrl-C)")
-    p.add_argument("-r", "--rate", type=float, default=1.0, help="publishing rate, Hz")
-    p.add_argument("--wait-matching", type=float, default=2.0, help="wait this long for a subscriber, s")
+    p.add_argument("--times", type=quantity("count", 0, integer=True), default=0, help="publish this number of messages, then exit (0: until Ctrl-C)")
+    p.add_argument("-r", "--rate", type=quantity("Hz", 0, 1e5, open_lo=True), default=1.0, help="publishing rate, Hz")
+    p.add_argument("--wait-matching", type=quantity("s", 0, 3600), default=2.0, help="wait this long for a subscriber, s")
     bag = command(sub, "bag", help="record, info, play").add_subparsers(dest="verb", required=True)
     p = command(bag, "record")
     p.add_argument("-o", "--output", required=True, help="bag folder to create (must not exist)")
@@ -138,7 +143,7 @@ def build_parser():
     p.add_argument("bag", help="bag folder")
     p = command(bag, "play")
     p.add_argument("bag", help="bag folder")
-    p.add_argument("-r", "--rate", type=float, default=1.0,
+    p.add_argument("-r", "--rate", type=quantity("times", 0, 1000, open_lo=True), default=1.0,
                    help="playback speed, a number: times the recorded speed")
     p.add_argument("-l", "--loop", action="store_true", help="start again at the end, until Ctrl-C")
     p.add_argument("--topics", nargs="*", help="play only these topics (default: all)")
@@ -152,7 +157,7 @@ def build_parser():
                        help="publish /clock (the message's receive time) before each message of these topics")
     clock.add_argument("--clock-topics-all", action="store_true",
                        help="publish /clock (the message's receive time) before each replayed message")
-    p.add_argument("--wait-matching", type=float, default=2.0, help="wait this long for subscribers, s")
+    p.add_argument("--wait-matching", type=quantity("s", 0, 3600), default=2.0, help="wait this long for subscribers, s")
     p = command(sub, "report", help="results table and plots of a recorded run")
     p.add_argument("bag", help="bag folder")
     p.add_argument("--out", default="results/report", help="output folder")
@@ -172,7 +177,7 @@ def build_parser():
                         "or key=value,… (bulk_modulus=-30%%,friction=x2); default: none")
     p.add_argument("--sensors", default=None,
                    help="the machine's sensor set: ideal (exact; the default) or one of the robot YAML's (rig)")
-    p.add_argument("--seed", type=int, default=0, help="the sensors' noise seed, a number")
+    p.add_argument("--seed", type=quantity("number", 0, 2**32 - 1, integer=True), default=0, help="the sensors' noise seed, a number")
     p = command(sub, "calibrate", help="identify k1/k2 on the machine (valve sweeps, loaded motions) and "
                 "write a gains file for the controller node")
     p.add_argument("robot", help="config/robots name or YAML path (the nominal description)")
@@ -188,9 +193,9 @@ def build_parser():
     p.add_argument("bag", nargs="?", help="bag folder to replay (omit: live from the running nodes)")
     p.add_argument("--robot", default=None, help="config/robots name (default: found from the joint names)")
     p.add_argument("--host", default="127.0.0.1", help="address to serve on (0.0.0.0: every interface)")
-    p.add_argument("--port", type=int, default=8080, help="TCP port number (0: any free one)")
-    p.add_argument("--window", type=float, default=5.0, help="history shown in the charts, s")
-    p.add_argument("--rate", type=float, default=30.0, help="page updates at most, Hz")
+    p.add_argument("--port", type=quantity("number", 0, 65535, integer=True), default=8080, help="TCP port number (0: any free one)")
+    p.add_argument("--window", type=SECONDS, default=5.0, help="history shown in the charts, s")
+    p.add_argument("--rate", type=quantity("Hz", 0, 1000, open_lo=True), default=30.0, help="page updates at most, Hz")
     p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER,
                    help="live: ROS arguments for the view node (remaps, e.g. -r __ns:=/arm1)")
     return parser
@@ -198,6 +203,38 @@ def build_parser():
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    try:
+        return _dispatch(args)
+    except Exception as exc:
+        # a typo the command did not check itself (a topic or node name rclpy refuses, an unwritable
+        # --out, …): one line, not a traceback; HYDRO_DEBUG=1 shows the traceback
+        if os.environ.get("HYDRO_DEBUG") or not isinstance(exc, _user_errors()):
+            raise
+        lines = [line.strip() for line in str(exc).splitlines() if line.strip() and set(line.strip()) != {"^"}]
+        words = " ".join(args.command.split() + [getattr(args, "verb", "") or ""]).strip()
+        text = " ".join(lines) or type(exc).__name__
+        for key in ("topic", "topics", "node"):          # rcl's reason does not always say which name
+            value = getattr(args, key, None)
+            if value and not isinstance(exc, (ValueError, OSError, LookupError)) and not any(str(v) in text for v in np.atleast_1d(value)):
+                text = f"{key} {value!r}: {text}"
+        print(f"hydro {words}: error: {text}", file=sys.stderr)
+        return 2
+
+
+def _user_errors() -> tuple:
+    """The exceptions a bad command-line input raises: ValueError, OSError, LookupError, and rclpy's
+    name checks and RCLError if the command loaded rclpy (not imported here: ``hydro view BAG`` runs
+    without it)."""
+    errors = [ValueError, OSError, LookupError]
+    exceptions, binding = sys.modules.get("rclpy.exceptions"), sys.modules.get("rclpy.impl.implementation_singleton")
+    if exceptions is not None:
+        errors.append(exceptions.NameValidationException)
+    if binding is not None:
+        errors.append(binding.rclpy_implementation.RCLError)
+    return tuple(errors)
+
+
+def _dispatch(args) -> int:
     if args.command == "run":
         from .run import cmd_run  # deferred: per command
         return cmd_run(args)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import array
+import difflib
 import importlib
 
 import numpy as np
@@ -16,9 +17,22 @@ def import_type(name: str):
         raise ValueError(f"bad message type {name!r} (expected pkg/msg/Type)")
     try:
         module = importlib.import_module(f"{parts[0]}.{parts[1]}")
-        return getattr(module, parts[2])
-    except (ImportError, AttributeError):
-        raise ValueError(f"unknown message type {name!r}") from None
+    except ImportError:
+        raise ValueError(f"unknown message type {name!r} (no interface package {parts[0]!r})") from None
+    if not isinstance(getattr(module, parts[2], None), type):
+        near = difflib.get_close_matches(parts[2], [n for n in dir(module) if not n.startswith("_")], n=1)
+        hint = f" (did you mean {parts[0]}/{parts[1]}/{near[0]}?)" if near else ""
+        raise ValueError(f"unknown message type {name!r}{hint}")
+    return getattr(module, parts[2])
+
+
+def one_line(exc: Exception) -> str:
+    """An error as one line: a YAML parse error as its problem and column (PyYAML's message spans
+    five lines with a caret), anything else its message with the lines joined."""
+    mark = getattr(exc, "problem_mark", None)
+    if getattr(exc, "problem", None) and mark is not None:
+        return f"not valid YAML: {exc.problem} at column {mark.column + 1}"
+    return " ".join(line.strip() for line in str(exc).splitlines() if line.strip())
 
 
 def type_name(cls) -> str:

@@ -13,6 +13,8 @@ import yaml
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
 
+from .messages import one_line
+
 _NAMES = {1: "boolean", 2: "integer", 3: "double", 4: "string", 5: "byte array", 6: "boolean array",
           7: "integer array", 8: "double array", 9: "string array"}
 
@@ -56,7 +58,26 @@ def _unknown(node, client, target, args) -> int:
     return 1
 
 
+def _parameter(name: str, text: str) -> Parameter:
+    """The parameter ``name`` = ``text`` read as YAML (as ros2 param set); ValueError in one line."""
+    try:
+        value = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ValueError(f"cannot parse {text!r}: {one_line(exc)}") from None
+    try:
+        return Parameter(name, value=value)
+    except TypeError:
+        raise ValueError(f"{text!r} is not a parameter value (a number, string, boolean or a list of "
+                         "one of them)") from None
+
+
 def cmd_param(args) -> int:
+    if args.verb == "set":              # a bad value is refused before any node is looked for
+        try:
+            parameter = _parameter(args.name, args.value)
+        except ValueError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
     rclpy.init()
     node = rclpy.create_node("hydro_param", start_parameter_services=False)
     target = args.node if args.node.startswith("/") else f"/{args.node}"
@@ -97,17 +118,6 @@ def cmd_param(args) -> int:
                   f"  Dynamic typing: {desc.dynamic_typing}")
             return 0
         if args.verb == "set":
-            try:
-                value = yaml.safe_load(args.value)
-            except yaml.YAMLError as exc:
-                print(f"error: cannot parse {args.value!r}: {exc}", file=sys.stderr)
-                return 2
-            try:
-                parameter = Parameter(args.name, value=value)
-            except TypeError:
-                print(f"error: {args.value!r} is not a parameter value (a number, string, boolean or a list "
-                      "of one of them)", file=sys.stderr)
-                return 2
             result = _wait(node, client.set_parameters([parameter]), args.timeout).results[0]
             if result.successful:
                 print("Set parameter successful")

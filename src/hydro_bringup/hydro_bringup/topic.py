@@ -10,7 +10,7 @@ from rclpy.executors import ExternalShutdownException
 import yaml
 from rclpy.node import Node
 
-from .messages import import_type, set_fields, to_data
+from .messages import import_type, one_line, set_fields, to_data
 
 
 class _Dumper(yaml.SafeDumper):
@@ -146,7 +146,7 @@ def cmd_pub(args) -> int:
     try:
         set_fields(msg, yaml.safe_load(args.values) or {})
     except (ValueError, TypeError, AssertionError, yaml.YAMLError) as exc:
-        print(f"error: cannot build {args.type} from {args.values!r}: {exc}", file=sys.stderr)
+        print(f"error: cannot build {args.type} from {args.values!r}: {one_line(exc)}", file=sys.stderr)
         return 2
     node = _node("hydro_topic_pub")
     pub = node.create_publisher(cls, args.topic, 10)

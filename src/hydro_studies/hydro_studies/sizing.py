@@ -24,6 +24,7 @@ import numpy as np
 from hydro_dynamics.parallel import PLATFORM_TRAJECTORIES, load_platform, platform_trajectory
 from hydro_dynamics.robot import load_robot
 from hydro_dynamics.trajectory import drive_trajectory
+from hydro_common.cli_args import quantity
 from hydro_common.errors import ModelError
 
 ISO3320_BORES_MM = (8, 10, 12, 16, 20, 25, 32, 40, 50, 63, 80, 100, 125, 160, 200, 250, 320, 400, 500)
@@ -31,15 +32,30 @@ ISO3320_RODS_MM = (4, 5, 6, 8, 10, 12, 14, 16, 18, 20, 22, 25, 28, 32, 36, 40, 4
                    100, 110, 125, 140, 160, 180, 200, 220, 250, 280, 320, 360)
 
 
+#: Pa, the supply pressures of hydraulic machines (1–1000 bar): outside, a unit was forgotten or wrong
+PLAUSIBLE_SUPPLY = (1e5, 1e8)
+
+
 def parse_pressure(text: str) -> float:
-    """'250bar', '25MPa', '2.5e7' (Pa) → Pa."""
+    """'250bar', '25MPa', '2.5e7' (Pa) → Pa; a value outside :data:`PLAUSIBLE_SUPPLY` is refused
+    naming the unit it was read in (``10`` is 10 Pa, not 10 bar)."""
     m = re.fullmatch(r"\s*([0-9.eE+-]+)\s*(bar|MPa|kPa|Pa|psi)?\s*", str(text))
-    if not m:
-        raise ValueError(f"cannot read pressure {text!r} (e.g. 250bar, 25MPa, 2.5e7)")
+    try:
+        number = float(m.group(1)) if m else None
+    except ValueError:
+        number = None
+    if number is None:
+        raise ValueError(f"cannot read pressure {text!r} (a number and its unit: bar, MPa, kPa, Pa or psi, "
+                         "e.g. 250bar, 25MPa, 2.5e7 Pa)")
     scale = {"bar": 1e5, "MPa": 1e6, "kPa": 1e3, "Pa": 1.0, "psi": 6894.757, None: 1.0}[m.group(2)]
-    value = float(m.group(1)) * scale
+    value = number * scale
     if not value > 0:
         raise ValueError(f"supply pressure must be positive, got {text!r}")
+    lo, hi = PLAUSIBLE_SUPPLY
+    if not lo <= value <= hi:
+        unit = m.group(2) or "Pa (a number without a unit is Pa)"
+        raise ValueError(f"supply pressure {number:g} {unit} = {value / 1e5:g} bar is implausible for a hydraulic "
+                         f"supply: give {lo / 1e5:g}–{hi / 1e5:g} bar with the unit, e.g. 250bar or 25MPa")
     return value
 
 
@@ -147,8 +163,11 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="hydro-size", description=__doc__.split("\n\n")[0])
     parser.add_argument("robot", help="hdhsm7 (or another serial robot with drives) or platform3")
     parser.add_argument("trajectory", help="a drive set of the robot's YAML (seed000) or T1..T4 / all for platform3")
-    parser.add_argument("--supply-pressure", required=True, help="e.g. 250bar, 25MPa or Pa")
-    parser.add_argument("--margin", type=float, default=2.0 / 3.0, help="usable fraction of the supply pressure")
+    parser.add_argument("--supply-pressure", required=True,
+                        help="a number and its unit: bar, MPa, kPa, Pa or psi, e.g. 250bar or 25MPa (a bare number "
+                             "is Pa); 1–1000 bar")
+    parser.add_argument("--margin", type=quantity("fraction", 0, 1, open_lo=True), default=2.0 / 3.0,
+                        help="usable fraction of the supply pressure, a number in (0, 1] (default: 2/3)")
     parser.add_argument("--out", type=Path, help="folder for sizing.md and sizing.csv")
     args = parser.parse_args(argv)
     try:
@@ -167,7 +186,11 @@ def main(argv=None) -> int:
                        for name, rows in sections)
     print(text)
     if args.out:
-        args.out.mkdir(parents=True, exist_ok=True)
+        try:
+            args.out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            print(f"hydro-size: error: --out: {exc}", file=sys.stderr)
+            return 2
         (args.out / "sizing.md").write_text(text + "\n")
         with open(args.out / "sizing.csv", "w") as fh:
             fh.write("trajectory,actuator,kind,peak,rms,bore_mm,rod_mm,displacement_cm3_rev,peak_flow_lpm,"

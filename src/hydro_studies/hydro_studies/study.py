@@ -17,6 +17,7 @@ import numpy as np
 from hydro_dynamics.robot import load_robot
 from hydro_dynamics.trajectory import drive_trajectory
 
+from hydro_common.cli_args import quantity
 from hydro_common.plotting import pyplot
 
 from . import study_platform, study_ur5
@@ -112,18 +113,26 @@ def main(argv=None) -> int:
     sub = parser.add_subparsers(dest="study", required=True)
     p = sub.add_parser("hdhsm", help="seed 000: NERM vs Lagrange along the Table 2 drives on hdhsm7")
     p.add_argument("--out", type=Path, default=Path("results/hdhsm"), help="output folder")
-    p.add_argument("--dt", type=float, default=0.01, help="sample period (s)")
+    p.add_argument("--dt", type=quantity("s", 0, 1, open_lo=True), default=0.01, help="sample period (s)")
     p = sub.add_parser("ur5", help="seed 004: UR5 FK check and joint torques along Cartesian paths")
     p.add_argument("--out", type=Path, default=Path("results/ur5"), help="output folder")
-    p.add_argument("--dt", type=float, default=0.001, help="sample period (s)")
-    p.add_argument("--lagrange-stride", type=int, default=1,
+    p.add_argument("--dt", type=quantity("s", 0, 1, open_lo=True), default=0.001, help="sample period (s)")
+    p.add_argument("--lagrange-stride", type=quantity("count", 1, integer=True), default=1,
                    help="evaluate the Lagrange formulation on every N-th sample")
-    p.add_argument("--speed", type=float, default=1.0,
+    p.add_argument("--speed", type=quantity("times", 0, 100, open_lo=True), default=1.0,
                    help="multiply the circle's angular speed (1 = one revolution in 5 s)")
     p = sub.add_parser("platform", help="seed 001: platform leg lengths and forces on T1, T2")
     p.add_argument("--out", type=Path, default=Path("results/platform"), help="output folder")
-    p.add_argument("--dt", type=float, default=0.01, help="sample period (s)")
+    p.add_argument("--dt", type=quantity("s", 0, 1, open_lo=True), default=0.01, help="sample period (s)")
     args = parser.parse_args(argv)
+    try:
+        return _run(parser, args)
+    except OSError as exc:                   # an --out that cannot be written: one line
+        print(f"hydro-study: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _run(parser, args) -> int:
     if not args.dt > 0:
         parser.error("--dt must be positive")
     if args.study == "ur5":
