@@ -21,6 +21,10 @@ controller_manager_msgs services of the node).
   outgoing law learnt when it is the same law (hydro_control.base.Controller.start; the per-law
   choices and their bounds: docs/DESIGN.md "Switching controllers"); its ``update`` of that step
   is the first command.
+* **Supervised**: with a :attr:`ControllerManager.supervisor` (hydro_control.supervisor; the
+  controller node attaches one) every control step goes through it: the active law's command while
+  the loop is under control, neutral valves from a trip until its reset (the law then starts
+  afresh: :meth:`ControllerManager.reset`).
 """
 from __future__ import annotations
 
@@ -78,6 +82,7 @@ class ControllerManager:
         self._take_over = False          # a switch activated a law: start() at the next compute
         self.took_over = False           # the last compute was an incoming law's first command
         self.log = None                  # log(text): told the step a switch takes effect
+        self.supervisor = None           # hydro_control.supervisor.Supervisor of every compute (None: none)
 
     # -- load / configure / unload ---------------------------------------------------------------
     def load(self, name: str, type: str | None = None, gains_file: str = "") -> Loaded:
@@ -199,8 +204,18 @@ class ControllerManager:
     # -- the control step ----------------------------------------------------------------------------
     def compute(self, measurement, reference=None, feedforward=None, step=None) -> np.ndarray:
         """The valve command of this control step (``step``: its number, for the log): the active
-        law's (neutral with none). At the first step after a switch the incoming law takes over
-        bumplessly (module docstring)."""
+        law's (neutral with none), through the :attr:`supervisor` if there is one. At the first
+        step after a switch the incoming law takes over bumplessly (module docstring)."""
+        if self.supervisor is None:
+            return self._compute(measurement, reference, feedforward, step)
+        entry, self.took_over = self.active, False
+        joints = entry is None or entry.controller.uses_joint_states
+        volts = self.supervisor.supervise(measurement, reference, lambda: self._compute(measurement, reference, feedforward,
+                                                                                  step), step, joints)
+        self.last_command = np.asarray(volts, dtype=float)
+        return self.last_command
+
+    def _compute(self, measurement, reference, feedforward, step) -> np.ndarray:
         entry, self.took_over = self.active, False
         if entry is None:
             volts, self._law = np.zeros(self.n), None

@@ -33,19 +33,21 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from hydro_common.parameters import declare
 
 from .controller_manager import ControllerManager, ManagerError
+from .supervisor_services import attach_supervisor
 
 
 def attach_manager(node, model, dt: float, name: str, gains_file: str):
     """The controller node's manager (its configure): parameter ``controllers`` declared, the
     services attached, ``name`` (with ``gains_file``) active and the listed ones inactive, the
-    node's inputs what any of them reads, and the step a switch takes effect logged. → (manager,
-    the law of ``name``)."""
+    node's inputs what any of them reads, the step a switch takes effect logged, and the motion
+    supervisor attached (hydro_control.supervisor_services). → (manager, the law of ``name``)."""
     listed = declare(node, "controllers", "", "more controllers, loaded and configured inactive: registry "
                      "types or aliases with <name>.type (commas or spaces; start only)")
     manager = ControllerManager(model, dt)
     law = ManagerServices(node, manager, name).setup(gains_file, listed)
     manager.inputs = manager.needed_inputs()
     manager.log = node.get_logger().info
+    attach_supervisor(node, manager)                      # hydro_control.supervisor_services
     return manager, law
 
 

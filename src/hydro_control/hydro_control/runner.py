@@ -3,6 +3,8 @@ process graph runs it (state k → reference, feedforward and command for step k
 k + 1), for tests and fast experiment sweeps. No rclpy. The controller is driven through the same
 step host as the controller node (hydro_common.steps.StepCore: which step computes, decimation and
 hold), so this run and the DDS graph compute the same steps from the same inputs by construction.
+The motion supervisor (hydro_control.supervisor) checks every control step here as in the node: on
+by default, its defaults derived from the controller's model.
 """
 from __future__ import annotations
 
@@ -21,6 +23,7 @@ from hydro_sim.sensors import Machine
 
 from .base import Measurement
 from .registry import make_controller
+from .supervisor import Supervisor
 from .trajectories import make_reference
 
 
@@ -48,7 +51,7 @@ class RunLog:
 
 
 def run_closed_loop(plant, controller, reference, steps: int, feedforward=None, every: int = 1,
-                    disturbance=None, model=None, monitor=None) -> dict:
+                    disturbance=None, model=None, monitor=None, supervisor=True) -> dict:
     """Run ``steps`` plant periods. ``plant``: a hydro_sim.sensors.Machine (the plant behind its
     sensors, valve electronics and delays) or a bare plant (ideal sensors). ``reference(t)`` →
     (rows, nq) array (q_d, q̇_d, q̈_d[, q⃛_d]); ``feedforward(reference_rows)`` → (2, nq) or None;
@@ -58,7 +61,10 @@ def run_closed_loop(plant, controller, reference, steps: int, feedforward=None, 
     last bits). ``disturbance(plant)`` (hydro_sim.disturbances) sets the plant's external load
     before each step, as the plant node does. ``model`` (default the plant) maps the reference to
     actuator lengths for the log (``length_ref``); ``monitor(plant)`` is called with the true plant
-    at every logged step (an experiment's own records: the supply pressure, …)."""
+    at every logged step (an experiment's own records: the supply pressure, …). ``supervisor``:
+    True (default) the motion supervisor with its defaults on the controller's model, a mapping of
+    overrides, a :class:`~hydro_control.supervisor.Supervisor` (to read its trip afterwards), or
+    None/False: none — as the controller node's ``supervisor.*`` parameters."""
     machine = plant if isinstance(plant, Machine) else Machine(plant)
     plant = machine.plant
     model = plant if model is None else model
@@ -67,9 +73,15 @@ def run_closed_loop(plant, controller, reference, steps: int, feedforward=None, 
     # a Controller estimates what the machine does not measure (Controller.control); any object
     # with update(measurement, reference, feedforward) is driven as it is
     control = getattr(controller, "control", None) or controller.update
+    supervisor = supervised(supervisor, controller, model)
+    joints = getattr(controller, "uses_joint_states", True)
+
+    def compute(step, t, i):
+        law = lambda: control(i["hydraulics/state"], i["reference"], i.get("feedforward"))  # noqa: E731
+        return law() if supervisor is None else supervisor.supervise(i["hydraulics/state"], i["reference"], law, step, joints)
     ports = (Port("reference"),) + ((Port("feedforward"),) if feedforward is not None else ())
     core = StepCore(Port("hydraulics/state"), ports, dt=plant.dt, decimation=every, neutral=np.zeros(len(plant.hyd.specs)),
-                    compute=lambda step, t, i: control(i["hydraulics/state"], i["reference"], i.get("feedforward")))
+                    compute=compute)
     for k in range(k0, k0 + steps):
         reading = machine.measure()
         m = Measurement.from_outputs(plant.t, reading)
@@ -92,6 +104,19 @@ def run_closed_loop(plant, controller, reference, steps: int, feedforward=None, 
         machine.set_valves(volts)
         machine.step()
     return log.arrays()
+
+
+def supervised(supervisor, controller, model):
+    """The run's :class:`Supervisor` (or None) from run_closed_loop's ``supervisor`` argument: on the
+    controller's model (the nominal one; else ``model``); a trip's reset restarts the controller."""
+    if supervisor is None or supervisor is False:
+        return None
+    if not isinstance(supervisor, Supervisor):
+        supervisor = Supervisor(getattr(controller, "model", None) or model,
+                                None if supervisor is True else dict(supervisor))
+    if supervisor.restart is None:
+        supervisor.restart = lambda: [getattr(controller, name, lambda: None)() for name in ("reset", "reset_estimator")]
+    return supervisor
 
 
 @dataclass
@@ -123,6 +148,7 @@ class RunSpec:
     mismatch: Any = None                  # hydro_sim.mismatch (the plant node's parameter)
     sensors: str = "ideal"                # hydro_sim.sensors set (the plant node's parameter)
     seed: int = 0                         # the sensors' noise seed (the plant node's parameter)
+    supervisor: Any = None                # hydro_control.supervisor overrides (None: its defaults; False: off)
 
 
 def load_machine(spec: RunSpec):
@@ -143,4 +169,5 @@ def run_in_process(spec: RunSpec, plant=None, model=None) -> dict:
     reference = make_reference(model, spec.trajectory, q0=spec.initial or None)
     true_plant = getattr(machine, "plant", machine)
     return run_closed_loop(machine, controller, reference, spec.steps, feedforward, spec.every,
-                           make_disturbance(spec.disturbance, true_plant), model=model)
+                           make_disturbance(spec.disturbance, true_plant), model=model,
+                           supervisor=True if spec.supervisor is None else spec.supervisor)
