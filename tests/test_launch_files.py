@@ -39,8 +39,8 @@ def load(monkeypatch):
     """load(scenario) -> the launch file's list of actions, run against recording stand-ins."""
     modules = {
         "launch": ["LaunchDescription"],
-        "launch.actions": ["DeclareLaunchArgument", "ExecuteProcess", "EmitEvent", "RegisterEventHandler"],
-        "launch.conditions": ["IfCondition"], "launch.events": [], "launch.event_handlers": ["OnProcessStart"],
+        "launch.actions": ["DeclareLaunchArgument", "ExecuteProcess", "EmitEvent", "RegisterEventHandler", "TimerAction", "LogInfo"],
+        "launch.conditions": ["IfCondition"], "launch.events": ["Shutdown"], "launch.event_handlers": ["OnProcessStart"],
         "launch.substitutions": [], "launch_ros": [], "launch_ros.actions": ["Node", "LifecycleNode", "PushRosNamespace"],
         "launch_ros.substitutions": ["ExecutableInPackage"], "launch_ros.event_handlers": ["OnStateTransition"],
         "launch_ros.events": [], "launch_ros.events.lifecycle": ["ChangeState"]}
@@ -134,8 +134,16 @@ def test_launch_file_starts_the_scenarios_nodes_with_its_parameters(load, scenar
             extra["autostart"] = False
             # configure when the process starts, activate when it is inactive (launch_ros' example)
             on_start = [h for h in handlers if h.kind == "OnProcessStart"]
-            on_inactive = [h for h in handlers if h.kind == "OnStateTransition"]
-            assert len(on_start) == len(on_inactive) == 1 and on_inactive[0].kwargs["goal_state"] == "inactive"
+            on_inactive = [h for h in handlers if h.kind == "OnStateTransition" and h.kwargs["goal_state"] == "inactive"]
+            assert len(on_start) == len(on_inactive) == 1
+            # a configure that fails ends the launch (the loop cannot run without the node), as hydro launch
+            (failed,) = [h for h in handlers if h.kind == "OnStateTransition" and h.kwargs["goal_state"] == "unconfigured"]
+            assert failed.kwargs["start_state"] == "configuring"
+            (timer,) = failed.kwargs["entities"]
+            log, shutdown = timer.kwargs["actions"]
+            assert log.kind == "LogInfo" and "configure failed" in log.kwargs["msg"]
+            assert shutdown.kwargs["event"].kind == "Shutdown"
+            assert shutdown.kwargs["event"].kwargs["reason"].startswith(f"{node['name']}: configure failed")
             (configure,) = on_start[0].kwargs["on_start"]
             (activate,) = on_inactive[0].kwargs["entities"]
             for emit, transition in ((configure, 1), (activate, 3)):        # lifecycle_msgs Transition ids
@@ -143,6 +151,8 @@ def test_launch_file_starts_the_scenarios_nodes_with_its_parameters(load, scenar
                 assert event.kwargs["transition_id"] == transition
                 assert event.kwargs["lifecycle_node_matcher"] == ("matches", action)
         assert params == {**node["parameters"], **extra}
+        if node["executable"] != "plant_node":       # use_sim_time's /clock follows the plant's clock into a namespace
+            assert ("/clock", "clock") in kwargs["remappings"]
     extra_nodes = started[len(desc["nodes"]):]
     if "tf" in config:
         [(_, tf, _)] = extra_nodes

@@ -47,13 +47,21 @@ def generate_launch_description():
 
 MANAGE = '''
 
-def managed(node):
-    """``node`` (a LifecycleNode started with autostart false) configured when its process starts
-    and activated once it is inactive (launch_ros' lifecycle example)."""
+def managed(node, name):
+    """``node`` (a LifecycleNode started with autostart false, named ``name``) configured when its
+    process starts and activated once it is inactive (launch_ros' lifecycle example)."""
     def change(transition):
         return EmitEvent(event=ChangeState(lifecycle_node_matcher=matches_action(node), transition_id=transition))
     return [RegisterEventHandler(OnStateTransition(target_lifecycle_node=node, goal_state='inactive',
                                                    entities=[change(Transition.TRANSITION_ACTIVATE)])),
+            # a configure that fails (its reason is in the node's log) ends the launch, as hydro launch does:
+            # the loop cannot run without the node
+            RegisterEventHandler(OnStateTransition(
+                target_lifecycle_node=node, start_state='configuring', goal_state='unconfigured',
+                # (after a second: the configure's answer, still on its way to launch_ros, is taken first)
+                entities=[TimerAction(period=1.0, actions=[
+                    LogInfo(msg=f'{name}: configure failed (its log says why): stopping the launch'),
+                    EmitEvent(event=Shutdown(reason=f'{name}: configure failed (its log says why)'))])])),
             RegisterEventHandler(OnProcessStart(target_action=node, on_start=[change(Transition.TRANSITION_CONFIGURE)])),
             node]
 '''
@@ -125,8 +133,13 @@ def render_node(node, names, namespace=None, condition=None) -> tuple[str, bool]
     kind = "LifecycleNode" if managed else "Node"
     params = pprint.pformat(node_parameters(node, names), width=100 - len(kind), sort_dicts=False)
     args.append("parameters=[" + params.replace("\n", "\n" + " " * (len(kind) + 13)) + "]")
-    if node.get("remappings"):
-        args.append(f"remappings={list(node['remappings'].items())!r}")
+    remappings = list((node.get("remappings") or {}).items())
+    if (node["package"], node["executable"]) != ("hydro_sim", "plant_node"):
+        # use_sim_time reads /clock; the plant publishes its clock on the relative `clock`, which a
+        # namespace moves (/arm1/clock): follow it there (without a namespace it is /clock itself)
+        remappings.append(("/clock", "clock"))
+    if remappings:
+        args.append(f"remappings={remappings!r}")
     if node.get("arguments"):
         args.append(f"arguments={[str(a) for a in node['arguments']]!r}")
     if condition:
@@ -144,7 +157,7 @@ def render(desc):
         code, managed = render_node(node, names)
         any_managed |= managed
         code = code.replace("\n", "\n" + " " * (8 + (len("*managed(") if managed else 0)))
-        nodes += f"        *managed({code}),\n" if managed else f"        {code},\n"
+        nodes += f"        *managed({code}, {node['name']!r}),\n" if managed else f"        {code},\n"
     if "tf" in names:
         tf = {"name": "state_publisher", "package": "hydro_bringup", "executable": "state_publisher",
               "parameters": {"robot": None}}
@@ -156,10 +169,10 @@ def render(desc):
         arguments_code += (f"        DeclareLaunchArgument({name!r}, default_value={value},\n"
                            f"                              description={description!r}),\n")
     imports = ["from launch.actions import DeclareLaunchArgument, "
-               + ("EmitEvent, ExecuteProcess, RegisterEventHandler" if any_managed else "ExecuteProcess"),
+               + ("EmitEvent, ExecuteProcess, LogInfo, RegisterEventHandler, TimerAction" if any_managed else "ExecuteProcess"),
                "from launch.conditions import IfCondition"]
     if any_managed:
-        imports.append("from launch.events import matches_action")
+        imports.append("from launch.events import Shutdown, matches_action")
     imports.append("from launch.substitutions import LaunchConfiguration")
     imports.append("from launch_ros.actions import " + ", ".join(
         (["LifecycleNode"] if any_managed else []) + ["Node", "PushRosNamespace"]))

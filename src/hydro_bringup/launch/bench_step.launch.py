@@ -11,10 +11,10 @@ the first steps.
 import time
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, EmitEvent, ExecuteProcess, RegisterEventHandler
+from launch.actions import DeclareLaunchArgument, EmitEvent, ExecuteProcess, LogInfo, RegisterEventHandler, TimerAction
 from launch.conditions import IfCondition
 from launch.event_handlers import OnProcessStart
-from launch.events import matches_action
+from launch.events import Shutdown, matches_action
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import LifecycleNode, Node, PushRosNamespace
 from launch_ros.event_handlers import OnStateTransition
@@ -23,13 +23,21 @@ from launch_ros.substitutions import ExecutableInPackage
 from lifecycle_msgs.msg import Transition
 
 
-def managed(node):
-    """``node`` (a LifecycleNode started with autostart false) configured when its process starts
-    and activated once it is inactive (launch_ros' lifecycle example)."""
+def managed(node, name):
+    """``node`` (a LifecycleNode started with autostart false, named ``name``) configured when its
+    process starts and activated once it is inactive (launch_ros' lifecycle example)."""
     def change(transition):
         return EmitEvent(event=ChangeState(lifecycle_node_matcher=matches_action(node), transition_id=transition))
     return [RegisterEventHandler(OnStateTransition(target_lifecycle_node=node, goal_state='inactive',
                                                    entities=[change(Transition.TRANSITION_ACTIVATE)])),
+            # a configure that fails (its reason is in the node's log) ends the launch, as hydro launch does:
+            # the loop cannot run without the node
+            RegisterEventHandler(OnStateTransition(
+                target_lifecycle_node=node, start_state='configuring', goal_state='unconfigured',
+                # (after a second: the configure's answer, still on its way to launch_ros, is taken first)
+                entities=[TimerAction(period=1.0, actions=[
+                    LogInfo(msg=f'{name}: configure failed (its log says why): stopping the launch'),
+                    EmitEvent(event=Shutdown(reason=f'{name}: configure failed (its log says why)'))])])),
             RegisterEventHandler(OnProcessStart(target_action=node, on_start=[change(Transition.TRANSITION_CONFIGURE)])),
             node]
 
@@ -58,7 +66,7 @@ def generate_launch_description():
                                             'mode': 'lockstep',
                                             'rate': 1000.0,
                                             'autostart': False}],
-                               output='screen')),
+                               output='screen'), 'plant'),
         Node(package='hydro_bringup',
              executable='valve_signal_node',
              name='valve_signal',
@@ -66,5 +74,6 @@ def generate_launch_description():
                           'amplitude': [3.0],
                           'start_time': 0.1,
                           'use_sim_time': LaunchConfiguration('use_sim_time')}],
+             remappings=[('/clock', 'clock')],
              output='screen'),
     ])

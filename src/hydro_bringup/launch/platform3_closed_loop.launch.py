@@ -11,10 +11,10 @@ the first steps.
 import time
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, EmitEvent, ExecuteProcess, RegisterEventHandler
+from launch.actions import DeclareLaunchArgument, EmitEvent, ExecuteProcess, LogInfo, RegisterEventHandler, TimerAction
 from launch.conditions import IfCondition
 from launch.event_handlers import OnProcessStart
-from launch.events import matches_action
+from launch.events import Shutdown, matches_action
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import LifecycleNode, Node, PushRosNamespace
 from launch_ros.event_handlers import OnStateTransition
@@ -23,13 +23,21 @@ from launch_ros.substitutions import ExecutableInPackage
 from lifecycle_msgs.msg import Transition
 
 
-def managed(node):
-    """``node`` (a LifecycleNode started with autostart false) configured when its process starts
-    and activated once it is inactive (launch_ros' lifecycle example)."""
+def managed(node, name):
+    """``node`` (a LifecycleNode started with autostart false, named ``name``) configured when its
+    process starts and activated once it is inactive (launch_ros' lifecycle example)."""
     def change(transition):
         return EmitEvent(event=ChangeState(lifecycle_node_matcher=matches_action(node), transition_id=transition))
     return [RegisterEventHandler(OnStateTransition(target_lifecycle_node=node, goal_state='inactive',
                                                    entities=[change(Transition.TRANSITION_ACTIVATE)])),
+            # a configure that fails (its reason is in the node's log) ends the launch, as hydro launch does:
+            # the loop cannot run without the node
+            RegisterEventHandler(OnStateTransition(
+                target_lifecycle_node=node, start_state='configuring', goal_state='unconfigured',
+                # (after a second: the configure's answer, still on its way to launch_ros, is taken first)
+                entities=[TimerAction(period=1.0, actions=[
+                    LogInfo(msg=f'{name}: configure failed (its log says why): stopping the launch'),
+                    EmitEvent(event=Shutdown(reason=f'{name}: configure failed (its log says why)'))])])),
             RegisterEventHandler(OnProcessStart(target_action=node, on_start=[change(Transition.TRANSITION_CONFIGURE)])),
             node]
 
@@ -64,7 +72,7 @@ def generate_launch_description():
                                             'initial_positions': [0.6, 0.0, 0.0],
                                             'lockstep_timeout': 30.0,
                                             'autostart': False}],
-                               output='screen')),
+                               output='screen'), 'plant'),
         *managed(LifecycleNode(package='hydro_control',
                                executable='trajectory_node',
                                name='trajectory',
@@ -74,7 +82,8 @@ def generate_launch_description():
                                             'rate': 1000.0,
                                             'use_sim_time': LaunchConfiguration('use_sim_time'),
                                             'autostart': False}],
-                               output='screen')),
+                               remappings=[('/clock', 'clock')],
+                               output='screen'), 'trajectory'),
         *managed(LifecycleNode(package='hydro_control',
                                executable='feedforward_node',
                                name='feedforward',
@@ -82,7 +91,8 @@ def generate_launch_description():
                                parameters=[{'robot': LaunchConfiguration('robot'),
                                             'use_sim_time': LaunchConfiguration('use_sim_time'),
                                             'autostart': False}],
-                               output='screen')),
+                               remappings=[('/clock', 'clock')],
+                               output='screen'), 'feedforward'),
         *managed(LifecycleNode(package='hydro_control',
                                executable='controller_node',
                                name='controller',
@@ -93,5 +103,6 @@ def generate_launch_description():
                                             'gains_file': LaunchConfiguration('gains'),
                                             'use_sim_time': LaunchConfiguration('use_sim_time'),
                                             'autostart': False}],
-                               output='screen')),
+                               remappings=[('/clock', 'clock')],
+                               output='screen'), 'controller'),
     ])

@@ -203,7 +203,8 @@ class BacksteppingController(Controller):
 
     def __init__(self, model, gains: dict | None = None, dt: float = 1e-3):
         if not hasattr(model, "robot") or not hasattr(model, "T"):
-            raise TypeError("BacksteppingController needs a serial plant (model.robot, model.T)")
+            raise ValueError("controller backstepping needs a serial robot (a chain of joints, e.g. hdhsm7 or "
+                             "pbvs_arm5), not a parallel platform or an actuator bench")
         robot = model.robot
         self.pin_model = pin.Model(robot.model)           # the model at construction (see module doc)
         self.pin_data = self.pin_model.createData()
