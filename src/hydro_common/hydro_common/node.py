@@ -171,6 +171,10 @@ def run_node(factory, name: str, args=None, spin=None) -> int:
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     finally:
+        if threading.current_thread() is threading.main_thread():
+            # stopping: a second SIGINT (a terminal's Ctrl-C reaches the whole process group, then
+            # ros2 launch sends its own) must not kill the process half-way (exit -2; ros2cli_check F4)
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:
             node.destroy_node()
         except (Exception, KeyboardInterrupt):   # already invalid after a shutdown in a callback, or a
