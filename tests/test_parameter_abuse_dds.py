@@ -37,7 +37,8 @@ LOOPS = {
                                               "initial_positions:=[0.6, 0.0, 0.0]"]),
         ("trajectory", "hydro_control", "trajectory_node", ["robot:=platform3", "trajectory:=T2"]),
         ("feedforward", "hydro_control", "feedforward_node", ["robot:=platform3"]),
-        ("controller", "hydro_control", "controller_node", ["robot:=platform3", "controller:=computed_force"])],
+        ("controller", "hydro_control", "controller_node", ["robot:=platform3", "controller:=computed_force",
+                                                           "controllers:=computed_force+mccpm"])],   # + its gains
         topics={"hydraulics/state": Float64MultiArray, "reference": Float64MultiArray,
                 "feedforward": Float64MultiArray, "valve_command": Float64MultiArray}),
     "pbvs_arm5_closed_loop": dict(nodes=[

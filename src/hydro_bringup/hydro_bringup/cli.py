@@ -205,6 +205,8 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return _dispatch(args)
+    except KeyboardInterrupt:           # Ctrl-C while a command still imports (rclpy, the plants)
+        return 130
     except Exception as exc:
         # a typo the command did not check itself (a topic or node name rclpy refuses, an unwritable
         # --out, …): one line, not a traceback; HYDRO_DEBUG=1 shows the traceback
