@@ -119,8 +119,10 @@ def test_realtime_trajectory_started_late_follows_the_plant_clock(launch, ros):
     plant = launch("hydro_sim", "plant_node", *common)
     # max_input_age 0.5 s: on a loaded machine the trajectory node may lag the plant by tens of
     # milliseconds; what the test is about is the 2 s by which its own clock was off
+    # the supervisor off: pid_position's seed-bench gains chatter the valves of pbvs_arm5 (W4, G5 at
+    # ±10 V, a true saturation trip after 1 s: tests/test_supervisor.py); this test is about the clock
     ctrl = launch("hydro_control", "controller_node", *common, "-p", "controller:=pid_position",
-                  "-p", "max_input_age:=0.5")
+                  "-p", "max_input_age:=0.5", "-p", "supervisor.enabled:=false")
     logs = lambda: plant.log()[-2000:] + ctrl.log()[-2000:]      # noqa: E731
     assert spin_until(executor, lambda: len(commands) >= 400, 60), logs()          # 2 s at 200 Hz
     traj = launch("hydro_control", "trajectory_node", *common, "-p", "trajectory:=sine", "-p", "amplitude:=[0.05]")

@@ -113,11 +113,14 @@ def test_pid_kp_1000_chatter_trips_on_the_saturation_time(platform):
     model, _ = platform
     controller = make_controller("pid_position", model, {"position_kp": 1000.0})    # the top of its range
     sv = Supervisor(model, log=None)
-    _, log = platform_run(model, controller, 4000, sv)
+    _, log = platform_run(model, controller, 4500, sv)
     trip = sv.trip
-    assert trip is not None and trip.rule == "saturation" and trip.bound == 3.0
-    assert f"valve of {trip.actuator} at its limit (±10 V)" in trip.reason and "saturation time 3 s" in trip.reason
+    # the default: twice the time a leg needs to run its 400 mm stroke at its no-load speed
+    low, high, span, speed = travel(model)
+    assert trip is not None and trip.rule == "saturation" and trip.bound == pytest.approx(2 * 0.4 / speed[0])
+    assert f"valve of {trip.actuator} at its limit (±10 V)" in trip.reason and "saturation time 3.81 s" in trip.reason
     k = trip.step
+    assert trip.t == pytest.approx(trip.bound, abs=0.05)          # at the limit from the start
     window = log["volts"][k - 3000:k, model.hyd.names.index(trip.actuator)]
     assert np.mean(np.abs(window) >= 10.0) > 0.95                 # at the limit …
     assert np.count_nonzero(np.diff(np.sign(window))) > 100       # … at both limits: chatter
@@ -173,18 +176,23 @@ def test_an_end_of_travel_approached_at_speed_trips(p3):
     assert np.allclose(low, 0.5) and np.allclose(high, 0.9) and np.allclose(span, 0.4)
     cfg = derived_config(p3)
     assert cfg["stop_margin"] == [pytest.approx(0.008)] * 3 and cfg["stop_speed"] == pytest.approx(0.5 * speed)
-    u = np.zeros(3)
+    down = np.array([-1.0, 0.0, 0.0])                     # volts retracting leg1, towards its lower end
     sv = Supervisor(p3, log=None)
-    v = 0.9 * speed[0]                                    # fast, but away from the stop: fine
-    sv.supervise(sample(p3, 0.0, [0.505, 0.7, 0.7], velocity=[v, 0, 0]), None, lambda: u)
-    sv.supervise(sample(p3, 0.0, [0.505, 0.7, 0.7], velocity=[-0.4 * speed[0], 0, 0]), None, lambda: u)   # slowly towards it
+    v = 0.9 * speed[0]
+    near = [0.505, 0.7, 0.7]
+    sv.supervise(sample(p3, 0.0, near, velocity=[v, 0, 0]), None, lambda: down)          # moving away from it
+    sv.supervise(sample(p3, 0.0, near, velocity=[-0.4 * speed[0], 0, 0]), None, lambda: down)   # slowly towards it
+    sv.supervise(sample(p3, 0.0, near, velocity=[-v, 0, 0]), None, lambda: -down)         # fast, but braking
+    sv.supervise(sample(p3, 0.0, near, velocity=[-v, 0, 0]), None, lambda: 0 * down)      # sagging on neutral valves
+    sv.supervise(sample(p3, 0.0, [0.52, 0.7, 0.7], velocity=[-v, 0, 0]), None, lambda: down)   # 20 mm away: not yet
     assert not sv.tripped
-    sv.supervise(sample(p3, 0.0, [0.505, 0.7, 0.7], velocity=[-v, 0, 0]), None, lambda: u)
-    assert sv.trip.rule == "stop" and sv.trip.actuator == "leg1" and "0.005 m from its end of travel" in sv.trip.reason
+    sv.supervise(sample(p3, 0.0, near, velocity=[-v, 0, 0]), None, lambda: down)
+    assert sv.trip.rule == "stop" and sv.trip.actuator == "leg1"
+    assert "leg1 0.005 m from its end of travel, approaching at" in sv.trip.reason and "driven towards it (-1 V)" in sv.trip.reason
     # without a velocity row: the difference of the lengths (filtered), towards the upper end
     sv = Supervisor(p3, log=None)
     for k in range(200):
-        sv.supervise(sample(p3, k * 1e-3, [0.7, 0.7, 0.87 + v * k * 1e-3]), None, lambda: u)
+        sv.supervise(sample(p3, k * 1e-3, [0.7, 0.7, 0.87 + v * k * 1e-3]), None, lambda: np.array([0.0, 0.0, 2.0]))
         if sv.tripped:
             break
     assert sv.trip.rule == "stop" and sv.trip.actuator == "leg3" and sv.trip.value == pytest.approx(v, rel=0.05)
@@ -254,9 +262,8 @@ def test_defaults_come_from_the_robot_description():
         q = [np.clip(np.zeros(arm.n_mech), lo, hi) for _ in range(2)]
         q[0][i], q[1][i] = lo[i], hi[i]
         ends = sorted(arm.actuator_lengths(x, np.zeros(arm.n_mech))[0][i] for x in q)
-        if p.kind[i] == 0.0:               # a cylinder: its stroke, narrowed to its joint's limits
-            assert low[i] == pytest.approx(max(p.retracted_length[i], ends[0]))
-            assert high[i] == pytest.approx(min(p.retracted_length[i] + p.stroke[i], ends[1]))
+        if p.kind[i] == 0.0:               # a cylinder: its stroke (its end stops)
+            assert (low[i], high[i]) == pytest.approx((p.retracted_length[i], p.retracted_length[i] + p.stroke[i]))
         else:                              # a motor: its joint's limits
             assert (low[i], high[i]) == pytest.approx(tuple(ends))
     # port reliefs at 280 bar on the motors D1, D4, D6, D7; the cylinders: the pump's relief (250 bar)

@@ -17,9 +17,12 @@ actuator (the controller's command interfaces are the valves, ``<actuator>/valve
   do not end the episode);
 * **chamber pressure near the relief setting**: p_A or p_B ≥ ``pressure_limit`` for longer than
   ``pressure_time`` (skipped where pressures are not measured);
-* **stop at speed**: within ``stop_margin`` of an end of travel (the cylinder's stroke, narrowed to
-  the joint's URDF limits where the robot has them; a motor's joint limits) and moving towards it
-  faster than ``stop_speed`` (the measured velocity row, else a filtered difference of lengths);
+* **stop at speed**: within ``stop_margin`` of an end of travel (a cylinder's end stops, a motor's
+  joint limits from the robot's URDF), moving towards it
+  faster than ``stop_speed`` (the measured velocity row, else a filtered difference of lengths)
+  and the law's command still driving it there (positive volts extend a cylinder, turn a motor
+  positive) — an arm sagging into a stop on neutral valves is no controller's fault, and neutral
+  valves are what a trip would give;
 * **non-finite state**: ±inf anywhere, or NaN where the first sample had a number (NaN: not
   measured), in the measurement rows, the reference or the command.
 
@@ -53,6 +56,8 @@ from .base import Gain, check_gains
 TRACKING_FRACTION = 0.25         # of the actuator's travel
 STOP_MARGIN_FRACTION = 0.02      # of the actuator's travel
 STOP_SPEED_FRACTION = 0.5        # of the actuator's no-load speed at full opening
+SATURATION_TRAVERSALS = 2.0      # saturation time: twice the time to run the whole travel at no-load speed …
+SATURATION_FLOOR = 1.0           # s, … and at least this
 PRESSURE_FRACTION = 0.98         # of the relief setting
 FALLBACK_TRAVEL = 2 * np.pi      # rad: a motor without joint limits
 
@@ -88,7 +93,8 @@ class Supervisor:
                                "for tracking_time, trips"),
         "tracking_time": Gain(0.2, 0.0, 10.0, "s", "outside tracking_error without getting closer for this "
                               "long trips"),
-        "saturation_time": Gain(3.0, 0.0, 1e3, "s", "|u| at the valve's limit longer than this trips"),
+        "saturation_time": Gain(3.0, 0.0, 1e3, "s", "|u| at the valve's limit longer than this trips (default "
+                                f"{SATURATION_TRAVERSALS:g} × its travel / its no-load speed, ≥ {SATURATION_FLOOR:g} s)"),
         "saturation_gap": Gain(0.005, 0.0, 10.0, "s", "time off the limit that does not end a saturation "
                                "(a chattering valve's zero crossings)"),
         "pressure_limit": Gain(0.0, 0.0, 1e10, "Pa abs",
@@ -98,7 +104,8 @@ class Supervisor:
         "stop_margin": Gain(0.0, 0.0, 1e3, "m or rad", "distance from an end of travel (default "
                             f"{STOP_MARGIN_FRACTION:g} × the travel) inside which stop_speed applies"),
         "stop_speed": Gain(0.0, 0.0, 1e3, "m/s or rad/s", "approaching an end of travel faster than this "
-                           f"inside stop_margin trips (default {STOP_SPEED_FRACTION:g} × the no-load speed)"),
+                           "inside stop_margin, the command driving towards it, trips (default "
+                           f"{STOP_SPEED_FRACTION:g} × the no-load speed)"),
         "velocity_filter": Gain(0.01, 1e-4, 1.0, "s", "T_f of the length-difference velocity where the "
                                 "machine measures no velocity"),
     }
@@ -155,10 +162,12 @@ class Supervisor:
         # per actuator (_check_state/_check_command): the t a saturation episode began, the t of the
         # last saturated sample, the t a chamber reached pressure_limit, the velocity estimate, the
         # previous length
-        # previous length, the smallest tracking error outside the tolerance and when it was seen
+        # previous length, the smallest tracking error outside the tolerance and when it was seen,
+        # the distance to the nearer end of travel, the speed towards it and its direction (±1)
         self._state = np.vstack([np.full(self.n, np.nan), np.full(self.n, -np.inf), np.full(self.n, np.nan),
                                  np.zeros(self.n), np.full(self.n, np.nan), np.full(self.n, np.inf),
-                                 np.full(self.n, np.nan)])
+                                 np.full(self.n, np.nan), np.full(self.n, np.inf), np.zeros(self.n),
+                                 np.zeros(self.n)])
         self._t = None                                   # t of the previous sample
         self._measured = None                            # which values the first sample had (NaN: not measured)
         self.last_check = None                           # (t, tracking |e|) of the last sample
@@ -227,9 +236,6 @@ class Supervisor:
             return ("pressure", i, value, bound, f"chamber pressure of {self.labels[i]} {value / 1e5:.4g} bar ≥ "
                     f"{bound / 1e5:.4g} bar (near its relief setting) for {extra:.3g} s ≥ "
                     f"{self.config['pressure_time'][i]:.3g} s")
-        if rule == STOP:
-            return ("stop", i, value, bound, f"{self.labels[i]} {self._q(i, max(extra, 0.0))} from its end of travel, "
-                    f"approaching at {self._q(i, value)}/s > {self._q(i, bound)}/s")
         return None
 
     def _check_command(self, t, volts):
@@ -238,8 +244,12 @@ class Supervisor:
             i = int(bad[0]) if bad.size else None
             return ("non-finite", i if volts.shape == (self.n,) else None, float(volts.reshape(-1)[i]) if i is not None
                     else np.nan, np.nan, f"the controller's command {volts.tolist()} is not {self.n} finite volts")
-        rule, i, held, limit = _check_command(t, np.nan if self._t is None else self._t, volts, self._cfg,
-                                              self._state, self.peaks_array)
+        rule, i, held, limit, extra = _check_command(t, np.nan if self._t is None else self._t, volts, self._cfg,
+                                                     self._state, self.peaks_array)
+        if rule == STOP:
+            return ("stop", i, held, limit, f"{self.labels[i]} {self._q(i, max(extra, 0.0))} from its end of travel, "
+                    f"approaching at {self._q(i, held)}/s > {self._q(i, limit)}/s and driven towards it "
+                    f"({volts[i]:+.3g} V)")
         if rule == SATURATION:
             return ("saturation", i, held, limit, f"valve of {self.labels[i]} at its limit (±{self.limit[i]:g} V) for "
                     f"{held:.3g} s > saturation time {limit:.3g} s")
@@ -275,7 +285,7 @@ CONFIG_ROWS = ("tracking_error", "tracking_time", "saturation_time", "saturation
                "stop_margin", "stop_speed", "velocity_filter")
 (C_TRACK, C_TRACK_TIME, C_SAT_TIME, C_SAT_GAP, C_P_LIMIT, C_P_TIME, C_MARGIN, C_SPEED, C_VFILTER, C_LOW,
  C_HIGH, C_VALVE) = range(12)
-S_SAT_START, S_SAT_LAST, S_P_START, S_RATE, S_LENGTH, S_E_BEST, S_E_BEST_T = range(7)
+S_SAT_START, S_SAT_LAST, S_P_START, S_RATE, S_LENGTH, S_E_BEST, S_E_BEST_T, S_GAP, S_TOWARDS, S_DIR = range(10)
 PEAKS = ("tracking", "saturation", "pressure", "stop")
 NONE, TRACKING, PRESSURE, STOP, SATURATION = range(5)
 
@@ -334,18 +344,26 @@ def _check_state(t, t_prev, length, velocity, p_a, p_b, l_d, has_ref, C, S, P):
             rate = S[S_RATE, i]
         S[S_LENGTH, i] = length[i]
         below, above = length[i] - C[C_LOW, i], C[C_HIGH, i] - length[i]
-        gap, towards = (below, -rate) if below < above else (above, rate)   # + : towards the nearer end
-        if np.isfinite(gap) and gap <= C[C_MARGIN, i]:
-            P[3, i] = max(P[3, i], towards / max(C[C_SPEED, i], 1e-300))
-            if towards > C[C_SPEED, i]:
-                return STOP, i, towards, C[C_SPEED, i], gap
+        if below < above:                                 # towards the nearer end: + (checked with the command)
+            S[S_GAP, i], S[S_TOWARDS, i], S[S_DIR, i] = below, -rate, -1.0
+        else:
+            S[S_GAP, i], S[S_TOWARDS, i], S[S_DIR, i] = above, rate, 1.0
     return NONE, -1, 0.0, 0.0, 0.0
 
 
 @njit(cache=True)
 def _check_command(t, t_prev, volts, C, S, P):
-    """The saturation time of each valve at this command (state S, peaks P updated) → (rule,
-    actuator, time at the limit, saturation_time): SATURATION for the longest over the bound."""
+    """An end of travel approached at speed while the command still drives towards it, and the
+    saturation time of each valve (state S, peaks P updated) → (rule, actuator, value, bound,
+    extra): STOP (speed, stop_speed, distance), SATURATION (the longest time at the limit over
+    saturation_time), else NONE."""
+    for i in range(volts.shape[0]):
+        gap = S[S_GAP, i]
+        if np.isfinite(gap) and gap <= C[C_MARGIN, i] and volts[i] * S[S_DIR, i] > 0.0:
+            towards = S[S_TOWARDS, i]
+            P[3, i] = max(P[3, i], towards / max(C[C_SPEED, i], 1e-300))
+            if towards > C[C_SPEED, i]:
+                return STOP, i, towards, C[C_SPEED, i], gap
     k, worst = -1, 0.0
     for i in range(volts.shape[0]):
         sat = abs(volts[i]) >= C[C_VALVE, i] * (1.0 - 1e-9)
@@ -364,16 +382,17 @@ def _check_command(t, t_prev, volts, C, S, P):
         if held > C[C_SAT_TIME, i] and held > worst:
             k, worst = i, held
     if k >= 0:
-        return SATURATION, k, worst, C[C_SAT_TIME, k]
-    return NONE, -1, 0.0, 0.0
+        return SATURATION, k, worst, C[C_SAT_TIME, k], 0.0
+    return NONE, -1, 0.0, 0.0, 0.0
 
 
 # -- the defaults of a robot ------------------------------------------------------------------------
 def travel(model):
     """Per actuator (low, high, travel, no-load speed) in the ``length`` row's units: a cylinder's
-    pin-to-pin lengths at its ends of stroke, narrowed to the lengths at its joint's URDF limits
-    (serial robots); a motor's angles at its joint limits (±inf without); its no-load speed at full
-    opening with the whole supply drop on one metering edge (m/s, rad/s)."""
+    pin-to-pin lengths at its ends of stroke (its end stops: a URDF joint limit inside the stroke
+    is the trajectory's bound, not a stop), a motor's angles at its joint's URDF limits (serial
+    robots; ±inf without); its no-load speed at full opening with the whole supply drop on one
+    metering edge (m/s, rad/s)."""
     p = model.hyd.params
     n = len(p)
     cyl = np.asarray(p.kind) == CYLINDER
@@ -384,15 +403,14 @@ def travel(model):
         lo, hi = np.asarray(robot.model.lowerPositionLimit, float), np.asarray(robot.model.upperPositionLimit, float)
         q0 = np.clip(np.zeros(n), lo, hi)
         for i in range(n):
-            if not (np.isfinite(lo[i]) and np.isfinite(hi[i]) and hi[i] > lo[i]):
+            if cyl[i] or not (np.isfinite(lo[i]) and np.isfinite(hi[i]) and hi[i] > lo[i]):
                 continue
             ends = []
             for value in (lo[i], hi[i]):
                 q = q0.copy()
                 q[i] = value
                 ends.append(float(model.actuator_lengths(q, np.zeros(n))[0][i]))
-            a, b = min(ends), max(ends)
-            low[i], high[i] = max(low[i], a), min(high[i], b)
+            low[i], high[i] = min(ends), max(ends)
     span = high - low
     drop = max(model.supply_pressure() - float(model.hyd.fluid.tank_pressure), 0.0)
     size = np.where(cyl, p.area_a, p.displacement)
@@ -412,11 +430,16 @@ def relief_setting(model) -> np.ndarray:
 def derived_config(model, extents=None) -> dict:
     """The default configuration of ``model`` (module docstring): tracking error and stop margin as
     fractions of each actuator's travel (a motor without joint limits: of 2π rad), the stop speed
-    a fraction of its no-load speed, the pressure limit a fraction of its relief setting."""
+    a fraction of its no-load speed, the saturation time twice the time to run the travel at that
+    speed (at least 1 s), the pressure limit a fraction of its relief setting."""
     low, high, span, speed = extents or travel(model)
     span = np.where(np.isfinite(span) & (span > 0), span, FALLBACK_TRAVEL)
     defaults = {key: g.default for key, g in Supervisor.GAINS.items()}
+    # a valve fully open for longer than its actuator needs to run the whole travel twice is not
+    # moving it where it points: stalled, pushing, or chattering between the limits
+    traverse = np.where(speed > 0, span / np.where(speed > 0, speed, 1.0), np.inf)
     defaults.update(tracking_error=TRACKING_FRACTION * span, stop_margin=STOP_MARGIN_FRACTION * span,
+                    saturation_time=np.clip(SATURATION_TRAVERSALS * traverse, SATURATION_FLOOR, 1e3),
                     stop_speed=STOP_SPEED_FRACTION * speed, pressure_limit=PRESSURE_FRACTION * relief_setting(model))
     return {k: [float(x) for x in np.atleast_1d(v)] if np.ndim(v) else float(v) for k, v in defaults.items()}
 
