@@ -1,17 +1,23 @@
 """No callback stalls the loop (issue 22.4), over DDS: the lockstep loop of test_follow_joint_trajectory
 (plant, controller, trajectory as processes; pbvs_arm5) receives 10 000-point trajectories while it
 runs — on the joint_trajectory topic one accepted and one refused (beyond the limits: the whole
-check runs), and one as a FollowJointTrajectory goal. Asserted, the protocol: the plant never steps
-without a command (no 'no command for step' warning, at its default lockstep_timeout of 1 s, where the
-per-point checks stalled the loop 14–20 s), each trajectory is accepted or refused with its reason,
-and the references go on. Measured and printed, not asserted (no timed assertions; this machine is
-shared): the largest gap between consecutive references received here, in wall time, around each."""
-import time
+check runs), and as FollowJointTrajectory goals one accepted and one refused. Asserted, the
+protocol: the plant never steps without a command (no 'no command for step' warning, at its default
+lockstep_timeout of 1 s, where the per-point checks stalled the loop 14–20 s), each trajectory is
+accepted or refused with its reason, the references go on with none missing, and an accepted one
+is followed, through its points, from the step its log line names. Measured and printed, not
+asserted (no timed assertions; this machine is shared): the largest gap between the publication
+times of consecutive references (their DDS source timestamps) around each, and in a stretch of the
+loop alone. Measured on this 2-core machine at load 9–16 (other test runs beside it): topic
+15–45 ms, goal 20–35 ms, the loop alone 7–27 ms, median step 1.4–4.4 ms; before the checks ran
+beside the loop (609d2bc's code, same run, same load): 320–470 ms."""
+import re
 
 import numpy as np
 import pytest
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
+from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
@@ -37,9 +43,15 @@ def long_points(t0, amplitude):
 
 def test_ten_thousand_points_do_not_stall_the_loop(launch, ros):
     loop = Loop(launch, ros)
-    arrivals = {}
-    loop.node.create_subscription(Float64MultiArray, "reference",
-                                  lambda m: arrivals.setdefault(REFERENCE.read(m).stamp[0], time.monotonic()), QOS)
+    # each reference's publication time at the trajectory node (its DDS source timestamp): what this
+    # process does meanwhile (serialising a 10 000-point goal: 50-100 ms) does not shift it
+    arrivals, positions = {}, {}
+
+    def on_reference(msg, info):
+        (step, _), rows = REFERENCE.read(msg)
+        arrivals.setdefault(step, info["source_timestamp"] * 1e-9)
+        positions.setdefault(step, rows[0])
+    loop.node.create_subscription(Float64MultiArray, "reference", on_reference, QOS)
     # the plant's default lockstep_timeout again (the Loop starts it at 60 s for a first compile)
     client = loop.node.create_client(SetParameters, "/plant/set_parameters")
     assert loop.spin(lambda: client.service_is_ready(), 30)
@@ -63,10 +75,10 @@ def test_ten_thousand_points_do_not_stall_the_loop(launch, ros):
         assert steps == list(range(first, steps[-1] + 1))            # none missing
         return max(np.diff([arrivals[k] for k in steps]))
 
-    accepted = JointTrajectory(joint_names=NAMES, points=long_points(0.5, 0.02))
+    accepted = serialize_message(JointTrajectory(joint_names=NAMES, points=long_points(0.5, 0.02)))
     gaps = {"topic, accepted": gap_around(lambda: pub.publish(accepted),
                                           lambda: "joint_trajectory accepted: 10000 points" in trajectory.log())}
-    refused = JointTrajectory(joint_names=NAMES, points=long_points(0.5, 5.0))       # leaves the joint limits
+    refused = serialize_message(JointTrajectory(joint_names=NAMES, points=long_points(0.5, 5.0)))   # beyond the limits
     gaps["topic, refused"] = gap_around(lambda: pub.publish(refused),
                                         lambda: "joint_trajectory rejected: beyond the joint limits" in trajectory.log())
     goal = make_goal(NAMES, [])
@@ -74,6 +86,21 @@ def test_ten_thousand_points_do_not_stall_the_loop(launch, ros):
     sent = {}
     gaps["goal, accepted"] = gap_around(lambda: sent.setdefault("future", loop.client.send_goal_async(goal)),
                                         lambda: "follow_joint_trajectory goal accepted: 10000 points" in trajectory.log())
+    goal.trajectory.points = long_points(0.5, 5.0)
+    after_goal = lambda: trajectory.log().split("goal accepted: 10000")[-1]                          # noqa: E731
+    gaps["goal, refused"] = gap_around(lambda: sent.setdefault("refused", loop.client.send_goal_async(goal)),
+                                       lambda: "beyond the joint limits" in after_goal())
+    gaps["none (the loop alone)"] = gap_around(lambda: None, lambda: True)
+    # each accepted one is followed from the step its log line names: through its points (q of point
+    # i at that step + 500 + i: the points start 0.5 s in, 1 ms apart)
+    starts = [int(re.search(what + r".*?from step (\d+)", trajectory.log()).group(1))
+              for what in ("joint_trajectory accepted: 10000", "follow_joint_trajectory goal accepted: 10000")]
+    for what, start, end in zip(("topic", "goal"), starts, starts[1:] + [max(positions) + 1]):
+        through = [i for i in (0, 1, 100, 400, 2000) if start + 500 + i in positions and start + 500 + i < end]
+        assert through, (what, start, end)
+        for i in through:
+            want = np.asarray(START) + np.array([1.0, 1.0, 1.0, 1.0, 0.0]) * 0.02 * np.sin(0.001 * i)
+            assert np.allclose(positions[start + 500 + i], want, rtol=0, atol=1e-9), (what, i)
     assert "no command for step" not in plant.log(), plant.log()[-3000:]
     assert "Traceback" not in loop.logs()
     normal = np.median(np.diff(sorted(arrivals.values())))

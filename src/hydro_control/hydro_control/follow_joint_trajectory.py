@@ -10,8 +10,8 @@ it ``/arm1/follow_joint_trajectory``) and ``controller_state``. JTC's action is
 parameter ``action_name`` sets it, e.g. ``-p action_name:=arm_controller/follow_joint_trajectory``.
 
 A goal is checked (:func:`~hydro_control.trajectory_goal.check_goal`, its tolerances, then the
-trajectory as the ``joint_trajectory`` topic's: :meth:`ReferenceSource.accept`) and, if followable,
-becomes the reference from the next step the node publishes, as a ``joint_trajectory`` message would;
+trajectory as the ``joint_trajectory`` topic's: :meth:`ReferenceSource.prepare`) and, if followable,
+becomes the reference from the step it was checked for, as a ``joint_trajectory`` message would;
 if not, it ends at once, aborted with its code (INVALID_JOINTS, INVALID_GOAL, OLD_HEADER_TIMESTAMP)
 and the reason, and the running goal goes on. A followable goal preempts the running one (aborted,
 INVALID_GOAL, "Current goal preempted by new incoming action.", JTC's). While it runs, every measured
@@ -29,6 +29,13 @@ rclpy's execute callback would have to wait for the trajectory to play out, and 
 rclpy 7.1's EventsExecutor busy (measured: 4.0 s of CPU in 5 s, 0.34 s with the wait-set executor),
 so the result is given by an execute callback that runs only once the outcome is known.
 
+Nothing here holds up the node's thread, whose callbacks answer the loop (issue 22.4): the action
+server is on a hidden node (``_<node>_action``) spun on a thread of its own, where rclpy decodes the
+goals (60–110 ms for 10 000 points), and a goal or a ``joint_trajectory`` message (subscribed raw,
+read from its CDR bytes by :mod:`hydro_control.trajectory_cdr`) is checked on the worker thread of
+:mod:`hydro_control.trajectory_worker` for a step a little ahead and committed on the node's thread
+(a timer, canceled until the worker wakes it); a cancel reaches it after the goal's check.
+
 ``controller_state`` every 1/``state_publish_rate`` s of simulation time (JTC humble's
 ``state_publish_rate``, default 50 Hz): reference (the published reference at the measured step),
 feedback (measured q, q̇), error (reference − feedback); ``output`` empty (the valve commands are the
@@ -41,13 +48,18 @@ per s), ``constraints.<joint>.trajectory`` and ``constraints.<joint>.goal`` (pos
 """
 from __future__ import annotations
 
+import gc
 import math
+import sys
+import threading
 
 import numpy as np
+import rclpy
 from builtin_interfaces.msg import Duration
 from control_msgs.action import FollowJointTrajectory
 from control_msgs.msg import JointTrajectoryControllerState
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
@@ -58,9 +70,10 @@ from hydro_common.parameters import declare
 from hydro_common.step_node import raw_stamp_step, read_joints
 from hydro_common.steps import StepError
 
-from .joint_trajectory import TrajectoryError
-from .trajectory_goal import (INVALID_GOAL, SUCCESSFUL, GoalError, GoalTracker, Outcome, check_goal,
-                              default_tolerances, goal_tolerances)
+from .joint_trajectory import TrajectoryError, read_message
+from .trajectory_cdr import decode
+from .trajectory_goal import INVALID_GOAL, SUCCESSFUL, GoalError, GoalTracker, Outcome, default_tolerances
+from .trajectory_worker import Cancel, Check, Lead, Worker, no_gc
 
 PREEMPTED = "Current goal preempted by new incoming action."
 
@@ -86,6 +99,53 @@ class Goal:
 
     def __init__(self, handle, tracker: GoalTracker, spline, t0: float):
         self.handle, self.tracker, self.spline, self.t0 = handle, tracker, spline, t0
+
+
+class NoGcActionServer(ActionServer):
+    """rclpy's, taking (and decoding) requests with no automatic garbage collection meanwhile."""
+
+    def take_data(self):
+        with no_gc():
+            return super().take_data()
+
+
+class ActionThread:
+    """The action server on a node of its own (``_<node>_action``, hidden, in the node's namespace)
+    spun by an executor on a thread of its own: rclpy decodes a goal in the executor that takes it
+    (60–110 ms for 10 000 points), and there it does not hold up the node's thread. The node's
+    parameters stay the node's."""
+
+    def __init__(self, node, make_server):
+        self.node = rclpy.create_node(f"_{node.get_name()}_action", namespace=node.get_namespace(),
+                                      context=node.context, use_global_arguments=False,
+                                      start_parameter_services=False)
+        self.server = make_server(self.node)
+        self.executor = SingleThreadedExecutor(context=node.context)
+        self.executor.add_node(self.node)
+        self.log, self._stop = node.get_logger(), threading.Event()
+        self.thread = threading.Thread(target=self._spin, name="follow_joint_trajectory", daemon=True)
+        self.thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop.is_set() and self.node.context.ok():
+            try:
+                self.executor.spin_once(timeout_sec=0.1)
+            except ExternalShutdownException:
+                return
+            except Exception as exc:
+                if self._stop.is_set() or not self.node.context.ok():
+                    return
+                self.log.error(f"follow_joint_trajectory: {type(exc).__name__}: {exc}")
+
+    def close(self) -> None:
+        self._stop.set()
+        if self.thread is not threading.current_thread():
+            self.thread.join(1.0)
+        for release in (self.server.destroy, self.executor.shutdown, self.node.destroy_node):
+            try:
+                release()
+            except Exception:       # the context already shut down (Ctrl-C)
+                pass
 
 
 class FollowJointTrajectoryServer:
@@ -123,25 +183,49 @@ class FollowJointTrajectoryServer:
         node.create_subscription(JointState, "joint_states", self._on_joint_states,
                                  QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE), raw=True)
         action = declare(node, "action_name", "follow_joint_trajectory", "the action's name (start only)")
-        self.server = ActionServer(node, FollowJointTrajectory, action,
-                                   execute_callback=self._finish, goal_callback=self._on_request,
-                                   handle_accepted_callback=self._on_goal, cancel_callback=self._on_cancel)
+        # checks beside the loop: a timer (created canceled) wakes this thread to commit them
+        self.lead = Lead(dt)
+        self._wake = node.create_timer(1e-4, self._drain)
+        self._wake.cancel()
+        self.worker = Worker(self._wake.reset)
+        node.context.on_shutdown(self.close)
+        self.actions = ActionThread(node, lambda helper: NoGcActionServer(
+            helper, FollowJointTrajectory, action, execute_callback=self._finish, goal_callback=self._on_request,
+            handle_accepted_callback=self._on_accepted, cancel_callback=self._on_cancel))
+        node.create_subscription(JointTrajectory, "joint_trajectory", self._on_raw_trajectory,
+                                 QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE), raw=True)
+        # what exists now (the model, the modules: 100 000 objects) lives as long as the node: no full
+        # collection scans it again (each took 25-70 ms on the node's thread); and a thread that
+        # wants the GIL gets it after 1 ms, not 5, while the checks' or the action's thread computes
+        gc.freeze()
+        sys.setswitchinterval(0.001)
 
-        node.create_subscription(JointTrajectory, "joint_trajectory", self.on_joint_trajectory,
-                                 QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+    def close(self) -> None:
+        """Stop the checks' thread and the action server's (cleanup, shutdown, the context's end); idempotent."""
+        self.worker.close()
+        self.actions.close()
+
+    def _drain(self) -> None:
+        self._wake.cancel()                 # before taking the jobs: a wake meanwhile fires again
+        self.worker.drain()
 
     def on_joint_trajectory(self, msg) -> None:
-        """A ``joint_trajectory`` message (JTC's topic interface): accepted from the next step the
-        node publishes, or rejected with the reason (an inactive node rejects every one)."""
-        step = self.out.last_step + 1      # the first step it can change: the controller holds the last one
-        try:
-            if not getattr(self.node, "active", True):
-                raise TrajectoryError("the node is not active")
-            spline = self.source.accept(msg, step)
-        except TrajectoryError as exc:
-            return self.node.health.count("joint_trajectory rejected", str(exc), always=True)
-        self.log.info(f"joint_trajectory accepted: {len(msg.points)} points for {list(msg.joint_names)}, "
-                      f"from step {step} (t = {step * self.dt:.6g} s) to t = {spline.end:.6g} s")
+        """A ``joint_trajectory`` message (JTC's topic interface) checked at once, on this thread:
+        accepted from the next step the node publishes, or rejected with the reason (an inactive
+        node rejects every one). The subscription's messages go through the worker instead."""
+        check = Check(self, lambda: read_message(msg))
+        check.prepare()
+        check.commit()
+
+    def _on_raw_trajectory(self, raw) -> None:
+        """The subscription: the bytes are decoded (trajectory_cdr) and checked beside the loop."""
+        self.worker.submit(Check(self, lambda: decode(raw)))
+
+    def topic_outcome(self, check: Check) -> None:
+        if check.error is not None:
+            return self.node.health.count("joint_trajectory rejected", str(check.error), always=True)
+        self.log.info(f"joint_trajectory accepted: {len(check.arrays)} points for {check.arrays.names}, "
+                      f"from step {check.step} (t = {check.step * self.dt:.6g} s) to t = {check.spline.end:.6g} s")
 
     def stop(self, reason: str) -> None:
         """The node is deactivated: the goal in progress is aborted, holding the measured position."""
@@ -157,29 +241,36 @@ class FollowJointTrajectoryServer:
         self.log.warning("follow_joint_trajectory goal rejected: the node is not active")
         return GoalResponse.REJECT
 
+    def _on_accepted(self, handle):
+        """The action's thread: the goal (decoded there by rclpy) is checked beside the loop."""
+        self.worker.submit(Check(self, lambda: read_message(handle.request.trajectory), handle))
+
     def _on_goal(self, handle):
-        request, step = handle.request, self.out.last_step + 1   # the first step it can change
-        now = step * self.dt
-        try:
-            check_goal(request.trajectory, self.names, now)
-            tolerances = goal_tolerances(self.defaults, self.names, request)
-            spline = self.source.accept(request.trajectory, step)
-        except (GoalError, TrajectoryError) as exc:
+        """A goal checked at once, on this thread, from the next step the node publishes."""
+        check = Check(self, lambda: read_message(handle.request.trajectory), handle)
+        check.prepare()
+        check.commit()
+
+    def goal_outcome(self, check: Check, canceled: bool) -> None:
+        handle, exc = check.handle, check.error
+        if exc is not None:
             code = exc.code if isinstance(exc, GoalError) else INVALID_GOAL
             return self._end(handle, Outcome("aborted", code, str(exc)))
+        if canceled:
+            return self._end(handle, Outcome("canceled", SUCCESSFUL, "Goal canceled before it started"))
         if self.goal is not None:
             self._end(self.goal.handle, Outcome("aborted", INVALID_GOAL, PREEMPTED))
-        stamp = request.trajectory.header.stamp
+        trajectory, step = handle.request.trajectory, check.step
+        now, stamp = step * self.dt, trajectory.header.stamp
         t0 = now if (stamp.sec, stamp.nanosec) == (0, 0) else stamp.sec + stamp.nanosec * 1e-9
-        end = t0 + (lambda d: d.sec + d.nanosec * 1e-9)(request.trajectory.points[-1].time_from_start)
-        self.goal = Goal(handle, GoalTracker(self.names, spline, now, end, tolerances), spline, t0)
-        self.log.info(f"follow_joint_trajectory goal accepted: {len(request.trajectory.points)} points for "
-                      f"{list(request.trajectory.joint_names)}, from step {step} (t = {now:.6g} s) to t = {end:.6g} s")
+        end = t0 + (lambda d: d.sec + d.nanosec * 1e-9)(trajectory.points[-1].time_from_start)
+        self.goal = Goal(handle, GoalTracker(self.names, check.spline, now, end, check.tolerances), check.spline, t0)
+        self.log.info(f"follow_joint_trajectory goal accepted: {len(check.arrays)} points for "
+                      f"{check.arrays.names}, from step {step} (t = {now:.6g} s) to t = {end:.6g} s")
 
     def _on_cancel(self, handle):
-        if self.goal is not None and self.goal.handle is handle:
-            q = self._hold()
-            self._end(handle, Outcome("canceled", SUCCESSFUL, f"Goal canceled: holding position {q}"))
+        """The action's thread: the cancel reaches this node's thread after the goal's check."""
+        self.worker.submit(Cancel(self, handle))
         return CancelResponse.ACCEPT
 
     def _end(self, handle, outcome: Outcome) -> None:
@@ -227,6 +318,7 @@ class FollowJointTrajectoryServer:
         if step <= self.last_step:            # a state the waiting plant sent again
             return
         self.last_step = step
+        self.lead.tick(step)
         publish_state = step % self.state_every == 0
         if self.goal is None and not publish_state:
             return

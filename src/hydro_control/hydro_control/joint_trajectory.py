@@ -37,6 +37,7 @@ last point (JTC's default ``allow_nonzero_velocity_at_trajectory_end: false``), 
 """
 from __future__ import annotations
 
+import array
 import math
 from typing import Callable
 
@@ -141,7 +142,9 @@ def read_message(msg) -> TrajectoryArrays:
     flat = []
     for f in range(3):
         n = sizes[:, f]
-        if len(points) and (n == n[0]).all():
+        if all(type(x) is array.array and x.typecode == "d" for x in values[f]):   # rclpy's: their bytes
+            flat.append(np.frombuffer(b"".join(values[f]), float))       # (one np.array of 10 000 arrays:
+        elif len(points) and (n == n[0]).all():                           # 15 ms with the GIL held)
             flat.append(np.array(values[f], float).reshape(-1))
         else:
             flat.append(np.concatenate([np.asarray(x, float).reshape(-1) for x in values[f]] or [np.zeros(0)]))

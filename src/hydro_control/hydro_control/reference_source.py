@@ -69,9 +69,29 @@ class ReferenceSource:
         return news
 
     def accept(self, msg, step: int):
-        """Switch to the JointTrajectory ``msg`` from ``step`` on; return the spline."""
+        """Switch to the JointTrajectory ``msg`` from ``step`` on (the next step to compute); return the spline."""
+        spline, current = self.prepare(msg, step)
+        self.commit(spline, step, current, step)
+        return spline
+
+    def prepare(self, msg, step: int):
+        """(spline, the reference it starts from) of ``msg`` accepted from ``step`` on, without
+        switching (TrajectoryError if refused). Reads the source only: a thread beside the loop may
+        call it, for a step ahead; :meth:`commit` then finds out whether it still holds."""
         now = step * self.dt
-        spline = from_message(msg, self.names, now, self._at(now), self.limits)
+        current = self._at(now)
+        return from_message(msg, self.names, now, current, self.limits), current
+
+    def commit(self, spline, step: int, current, first: int) -> bool:
+        """Switch to a prepared spline from ``step`` on, ``first`` being the next step to compute
+        (≤ step). False, and nothing changes, if the reference at ``step`` is no longer ``current``
+        or the steps before it would leave the limits (a hold would begin there)."""
+        now = step * self.dt
+        if not np.array_equal(self._at(now), current):
+            return False
+        if self.limits is not None and self.held_at is None and step > first:
+            if self.limits(np.array([self._at(k * self.dt)[0] for k in range(first, step)])):
+                return False
         self._previous, self._switch, self.reference = self._snapshot(), now, spline
         self.held_at = self.held = None
-        return spline
+        return True

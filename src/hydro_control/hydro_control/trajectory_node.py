@@ -15,13 +15,15 @@ then, without a jump). A node's own wall clock would disagree with the plant's s
 however long apart they started, and the controller would find every reference stale.
 
 ``joint_trajectory`` (trajectory_msgs/JointTrajectory, the topic interface of ros2_controllers'
-JointTrajectoryController): an accepted trajectory replaces the current reference from the next
-step on, interpolated as JTC does (:mod:`hydro_control.joint_trajectory`: linear / cubic Hermite /
-quintic by what the points carry, a lead-in from the current reference, joints in any order, the
-unnamed ones held); ``header.stamp`` zero starts it at the reception (the next step this node
-publishes), a non-zero stamp is a time on the reference's axis (step · dt, the simulation time in
-lockstep). A malformed one (unknown joint, non-increasing times, NaN, sizes, beyond the robot's
-limits, …) is rejected with a logged reason and the previous reference continues.
+JointTrajectoryController): an accepted trajectory replaces the current reference from a step a
+little ahead (it is decoded and checked beside the loop, :mod:`hydro_control.trajectory_worker`:
+the next step when the loop waits, some tens of steps for 10 000 points while it runs),
+interpolated as JTC does (:mod:`hydro_control.joint_trajectory`: linear / cubic Hermite / quintic
+by what the points carry, a lead-in from the current reference, joints in any order, the unnamed
+ones held); ``header.stamp`` zero starts it at that step, a non-zero stamp is a time on the
+reference's axis (step · dt, the simulation time in lockstep). A malformed one (unknown joint,
+non-increasing times, NaN, sizes, beyond the robot's limits, …) is rejected with a logged reason
+and the previous reference continues; neither holds up a reference (issue 22.4).
 
 ``follow_joint_trajectory`` (control_msgs/FollowJointTrajectory, the action of JTC that MoveIt
 drives) and ``controller_state`` (control_msgs/JointTrajectoryControllerState):
@@ -101,6 +103,9 @@ class TrajectoryNode(ManagedNode):
 
     def deactivated(self):
         self.action.stop("the node was deactivated")
+
+    def released(self):                    # cleanup, shutdown: the checks' and the action's threads end
+        self.action.close()
 
     def rows(self, step: int):
         rows = self.source.rows(step)
