@@ -40,9 +40,9 @@ def test_the_hdhsm7_seed000_runs_never_trip(supervisors):
     for name in H.CONTROLLERS:
         H.closed_loop_run(name, duration)
     got = peaks(supervisors)
-    # measured: tracking 0.50 (backstepping, D1), saturation 0.72 (backstepping: D7 at its limit
-    # for 2.15 s of 3), pressure 0.42 (pid_position: D2 at 0.98 × 250 bar for 0.42 s of 1), stop 0
-    assert got["tracking"] < 0.6 and got["saturation"] < 0.8 and got["pressure"] < 0.5 and got["stop"] < 0.5, got
+    # measured: tracking 0.50 (backstepping, D1), saturation 0.49 (backstepping: D7 at its limit
+    # for 2.15 s of 4.37), pressure 0.42 (pid_position: D2 at 0.98 × 250 bar for 0.42 s of 1), stop 0
+    assert got["tracking"] < 0.6 and got["saturation"] < 0.6 and got["pressure"] < 0.5 and got["stop"] < 0.5, got
 
 
 @pytest.mark.parametrize("trajectory, every, strategy", [
@@ -55,5 +55,6 @@ def test_the_thesis_runs_nearest_a_bound_never_trip(supervisors, trajectory, eve
     X.run_one(strategy, trajectory, every, X.DURATION, "platform3", None, calibrate(model), model)
     got = peaks(supervisors)
     limit = {"T1": 0.8, "T4": 0.75, "T2": 0.05}[trajectory]        # measured 0.747, 0.682, 0.004
-    assert got["tracking"] < limit and got["saturation"] < 0.35 and got["pressure"] < 0.1 and got["stop"] < 0.1, got
+    # saturation measured 0.22 (T1, T4: 0.85 s at the limit of 3.81)
+    assert got["tracking"] < limit and got["saturation"] < 0.3 and got["pressure"] < 0.1 and got["stop"] < 0.1, got
     assert np.isfinite(list(got.values())).all()
