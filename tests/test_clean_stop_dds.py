@@ -198,3 +198,21 @@ def test_a_supply_pressure_is_read_with_its_unit_and_refused_when_implausible():
         with pytest.raises(ValueError, match=r"implausible|cannot read") as exc:
             parse_pressure(text)
         assert says in str(exc.value), str(exc.value)
+
+
+@pytest.mark.dds
+def test_health_logs_each_kind_at_its_own_level_without_dying(ros):
+    """rclpy's logger refuses a second severity from one call site (ValueError: 'Logger severity
+    cannot be changed between calls'): a controller died in its input watchdog after a supervisor
+    trip, both conditions logged through one line of Health.condition. Conditions and counts at
+    error, warning and info, in turn and again, all log."""
+    from hydro_common.health import Health
+    node, _ = ros
+    health = Health(node)
+    for _ in range(2):
+        for i, level in enumerate(("error", "warning", "info", "error")):
+            health.condition(f"condition {i}", f"reason {i}", level)
+            health.count(f"kind {i}", f"reason {i}", level, always=True)
+        for i in range(4):
+            health.condition(f"condition {i}", None)
+    assert all(health.totals[f"condition {i}"] == 2 and health.totals[f"kind {i}"] == 2 for i in range(4))

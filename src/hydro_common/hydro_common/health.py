@@ -65,6 +65,24 @@ class CheckedPublisher:
         return self.publisher.wait_for_all_acked(timeout)
 
 
+def log_at(logger, level: str, text: str) -> None:
+    """``logger.<level>(text)`` from one call site per severity: rclpy's logger remembers the
+    severity of each call site and raises ValueError ('Logger severity cannot be changed between
+    calls') when one site logs at another — ``getattr(logger, level)(text)`` did, and a controller
+    died of it when a supervisor trip (error) and a wait for inputs (warning) went through the same
+    line of Health.condition."""
+    if level == "debug":
+        logger.debug(text)
+    elif level == "info":
+        logger.info(text)
+    elif level in ("warning", "warn"):
+        logger.warning(text)
+    elif level == "error":
+        logger.error(text)
+    else:
+        logger.fatal(text)
+
+
 OK, WARN, ERROR = (int.from_bytes(level, "little") if isinstance(level, bytes) else int(level)
                    for level in (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR))
 LEVELS = {"debug": OK, "info": OK, "warning": WARN, "warn": WARN, "error": ERROR, "fatal": ERROR}
@@ -111,7 +129,7 @@ class Health:
         if always or now - self._last_log.get(kind, -1e9) >= self.interval:
             n, since = self._pending.pop(kind), now - self._last_log.get(kind, now)
             what = f"{kind}: {reason}" if n == 1 else f"{kind} ({n} in the last {since:.1f} s): {reason}"
-            getattr(self.node.get_logger(), level)(what)
+            log_at(self.node.get_logger(), level, what)
             self._last_log[kind] = now
 
     def condition(self, kind: str, reason: str | None, level: str = "warning", cleared: str | None = None) -> None:
@@ -130,7 +148,7 @@ class Health:
         self.conditions[kind] = (LEVELS.get(level, WARN), reason)
         if not held:
             self.count(kind, reason, level, log=False)
-            getattr(self.node.get_logger(), level)(reason)
+            log_at(self.node.get_logger(), level, reason)
 
     def level(self) -> tuple[int, str]:
         """(the /diagnostics level now, its message): the highest standing condition, else the
