@@ -41,8 +41,10 @@ class ReferenceSource:
         self.held = self.held_at = self._news = None
 
     def _at(self, t: float) -> np.ndarray:
-        """The reference at t: the source's, or the one before the last switch for an earlier t."""
-        return self._previous(t) if self._previous is not None and t < self._switch else self.reference(t)
+        """The reference at t: the source's, or the one before the last switch for an earlier t (each
+        attribute read once: the checks' thread reads it while the node's thread may switch)."""
+        previous, switch, reference = self._previous, self._switch, self.reference
+        return previous(t) if previous is not None and t < switch else reference(t)
 
     def _snapshot(self):
         previous, switch, reference = self._previous, self._switch, self.reference
