@@ -31,4 +31,4 @@ def test_hdhsm_study_outputs(tmp_path):
 def test_bad_arguments_are_usage_errors():
     run = subprocess.run([str(PREFIX / "bin" / "hydro-study"), "hdhsm", "--dt", "-1"],
                          capture_output=True, text=True, timeout=60)
-    assert run.returncode == 2 and "--dt must be positive" in run.stderr and "Traceback" not in run.stderr
+    assert run.returncode == 2 and "argument --dt: -1 s is implausible" in run.stderr and "Traceback" not in run.stderr

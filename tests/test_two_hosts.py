@@ -237,4 +237,4 @@ def test_realtime_link_cut_trips_the_watchdog_and_the_loop_resumes(hosts, tmp_pa
           f"{count(t_up + 1.0, t_up + 2.0)} per s; valves neutral {1e3 * (closed[0] - t_down):.0f} ms after the "
           f"cut, open again {1e3 * (reopened[0] - t_up):.0f} ms after the link came back")
     log = plant.log()
-    assert "older than the watchdog: valves to neutral" in log and "Traceback" not in log
+    assert "steps with neutral valves (watchdog): the newest valve command is" in log and "Traceback" not in log

@@ -150,6 +150,8 @@ class ManagedNode(LifecycleNode):
         try:
             self.released()
         finally:
+            if self.host is not None:
+                self.host.close()
             self.host = None
             for cb in list(self._on_set_parameters_callbacks):
                 if cb not in before["callbacks"]:

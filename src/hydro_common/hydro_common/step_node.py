@@ -77,6 +77,7 @@ class StepHost:
         self.publish = None                      # publish(emit): set by start
         self.callbacks: dict = {}                # topic → the subscription's callback
         self.active = True                       # a managed node's host is active only while the node is
+        self.closed = False                      # released: see close()
         self.health.add_values(lambda: dict(self.core.counts) if self.core is not None else {})
         self._last_clock = time.monotonic()      # the newest clock message (or the activation)
         self._clock_step = None                  # its step (None: none yet)
@@ -120,6 +121,11 @@ class StepHost:
     def deactivate(self) -> None:
         """Compute nothing; with a ``neutral`` output, answer every state (clock) with it."""
         self.active = False
+
+    def close(self) -> None:
+        """Released with the node's entities (a managed node's cleanup or shutdown): nothing more is
+        read or published, not even a message the executor had already queued (its publisher is gone)."""
+        self.active, self.closed = False, True
 
     def start(self, publish, qos=None, **options) -> StepCore:
         """Build the core (``options``: StepCore's compute, start, mode, lead, decimation, …) and
@@ -172,6 +178,8 @@ class StepHost:
         clock = self._specs[0][0].name
         waiting = f"waiting for {clock}"
         def on_message(msg):
+            if self.closed:           # released (cleanup, shutdown): a message the executor still had queued
+                return
             try:
                 step, t, value = read(msg)                  # its reason: LayoutError, StepError, …
             except ValueError as exc:
