@@ -131,7 +131,8 @@ class ManagedNode(LifecycleNode):
         declared = set(self._parameters)
         groups = {name.split(".", 1)[0] for name in declared if "." in name}
         for name in sorted(set(self._parameter_overrides) - declared):
-            near = difflib.get_close_matches(name, sorted(declared), n=1)
+            near = ([d for d in sorted(declared) if d.lower() == name.lower()]      # gains.kp for gains.Kp
+                    or difflib.get_close_matches(name, sorted(declared), n=1))
             hint = f" (did you mean '{near[0]}'?)" if near else ""
             if "." in name and name.split(".", 1)[0] in groups:
                 raise ValueError(f"parameter '{name}' given, but this node has no such parameter{hint}")
