@@ -403,7 +403,7 @@ def test_start_time_gain_parameters_apply_and_a_bad_one_stops_the_node_with_its_
     assert worse.wait_exit(60) == 2, worse.log()
     assert "gains.position_kp: must be within [0, 1000], got -5.0" in worse.log() and "Traceback" not in worse.log()
     typo = launch("hydro_control", "controller_node", "-p", "robot:=pbvs_arm5", "-p", "controller:=pid_position",
-                  "-p", "gains.position_kd:=1.0", "-p", "no_such_thing:=1")
+                  "-p", "gains.position_KP:=1.0", "-p", "no_such_thing:=1")
     assert typo.wait_exit(60) == 2, typo.log()          # a gain it does not have: not run silently with the default
-    assert ("parameter 'gains.position_kd' given, but this node has no such parameter (did you mean 'gains.position_kp'?)"
+    assert ("parameter 'gains.position_KP' given, but this node has no such parameter (did you mean 'gains.position_kp'?)"
             in typo.log()), typo.log()
