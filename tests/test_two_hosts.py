@@ -194,7 +194,7 @@ def test_realtime_link_cut_trips_the_watchdog_and_the_loop_resumes(hosts, tmp_pa
         t_down = time.monotonic()
         hosts.set_link(False)
         down = hosts.counters("plant")
-        time.sleep(0.2)
+        time.sleep(0.5)
         during = hosts.counters("plant")
         hosts.set_link(True)
         t_up = time.monotonic()
@@ -222,7 +222,7 @@ def test_realtime_link_cut_trips_the_watchdog_and_the_loop_resumes(hosts, tmp_pa
     # saw no command once it had caught up with what had arrived before (its callbacks may lag a
     # loaded machine by tens of ms: one command arrived 10 ms after the cut in a CI run)
     assert during["rx_packets"] == down["rx_packets"], (down, during)
-    assert count(t_down + 0.1, t_up) == 0
+    assert count(t_down + 0.25, t_up) == 0       # (the monitor's callbacks lagged a CI run by > 0.1 s)
     assert count(t_up + 1.0, t_up + 2.0) > 500                   # and it runs at rate again afterwards
     assert spool(t_down - 0.5, t_down).min() > 0.05              # open before (2 V ± 1 V of 10 V)
     assert spool(t_down + 0.1, t_up).max() < 0.01                # neutral during the cut (the watchdog)

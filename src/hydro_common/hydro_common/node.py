@@ -158,11 +158,20 @@ def run_node(factory, name: str, args=None, spin=None) -> int:
         return 2
     try:
         node = factory()
+    except KeyboardInterrupt:      # Ctrl-C while the node is built: a stop
+        rclpy.try_shutdown()
+        return 0
     except (ValueError, FileNotFoundError, rclpy.exceptions.ParameterException) as exc:
         # ModelError / InertiaError / LayoutError name the bad key; ParameterException: wrong type
+        if not rclpy.ok():         # the context went down under the constructor (SIGTERM / Ctrl-C)
+            return 0
         rclpy.logging.get_logger(name).error(f"cannot start: {exc}")
         rclpy.try_shutdown()
         return 2
+    except Exception:              # an rcl call on a context a signal shut down meanwhile: a stop
+        if rclpy.ok():
+            raise
+        return 0
     code = 0
     try:
         if getattr(node, "autostart", False) and not node.start():   # a managed node: configure + activate
