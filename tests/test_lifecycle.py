@@ -103,7 +103,7 @@ def test_the_loop_is_driven_through_the_lifecycle_services(loop, ros):
 
     # deactivate the plant: no more states; activate: the same step goes on
     assert plant.set(Transition.TRANSITION_DEACTIVATE) and plant.state() == "inactive"
-    spin_until(executor, lambda: False, 0.5)
+    spin_until(executor, lambda: False, 1.0)          # the states already on their way are in
     held = max(states)
     spin_until(executor, lambda: False, 1.5)
     assert max(states) == held, "the inactive plant stepped"
